@@ -1,0 +1,41 @@
+"""Controllers: pure math from (t, chained state) to chained inputs (u0, u1).
+
+Registered controllers (``controller.name`` in a scenario):
+
+- ``anftsmc``: the paper's adaptive NFTSMC with the T1 switching strategy, eqs. (40)-(41).
+- ``nftsmc``: the same strategy with the non-adaptive law (21) and known bounds d0, d1, d2.
+- ``defoort2016``: Defoort et al. 2016 as printed in the paper, eqs. (45)-(46).
+"""
+
+from __future__ import annotations
+
+from .base import Controller
+
+_REGISTRY: dict[str, type[Controller]] = {}
+
+
+def register(cls: type[Controller]) -> type[Controller]:
+    """Class decorator: make ``cls`` available to scenarios as ``controller.name: cls.name``."""
+    if not cls.name:
+        raise ValueError(f"{cls.__name__} needs a non-empty class attribute 'name'")
+    if not cls.presets:
+        raise ValueError(f"{cls.__name__} needs at least one preset")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def unregister(name: str) -> None:
+    _REGISTRY.pop(name, None)
+
+
+def get(name: str) -> type[Controller]:
+    return _REGISTRY[name]
+
+
+def names() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+from . import anftsmc, defoort2016, nftsmc  # noqa: E402,F401  (register the built-ins)
+
+__all__ = ["Controller", "register", "unregister", "get", "names"]

@@ -1,0 +1,67 @@
+"""ANFTSMC, the paper's controller: eqs. (10), (17), (19)-(20), (30)-(33), (40)-(41).
+
+Identical to :mod:`ftctrl.controllers.nftsmc` except that the bound coefficients of (16) are
+replaced by the adaptive estimates ``d0_hat, d1_hat, d2_hat`` (30), the controller's memory,
+driven by the adaptive laws (31)-(33).
+
+Interpretations (in addition to those of nftsmc):
+
+- The controller is a sampled-data (digital) controller: (31)-(33) are integrated with forward
+  Euler over each hold ``dt``, using the state at the sample.
+- The adaptive laws act only while (30) is in use (t <= T1). After the switch, U1 = -K2 sign(Z2)
+  does not use the estimates and they stay frozen at their T1 values.
+- The initial estimates are not printed; they default to 0 (``d0_hat0`` ... gains).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..config import param
+from . import register
+from .nftsmc import SwitchingController, SwitchingGains, _nan_like, fixed_time_u0, sliding_u1
+
+
+@dataclass(frozen=True)
+class ANFTSMCGains(SwitchingGains):
+    """SwitchingGains plus the adaptation rates (31)-(33) and initial estimates."""
+
+    mu0: float = param(0.0118, "adaptation rate of d0_hat, (31)", gt=0.0)
+    mu1: float = param(0.01, "adaptation rate of d1_hat, (32)", gt=0.0)
+    mu2: float = param(0.01, "adaptation rate of d2_hat, (33)", gt=0.0)
+    d0_hat0: float = param(0.0, "initial d0_hat; NOT printed", ge=0.0)
+    d1_hat0: float = param(0.0, "initial d1_hat; NOT printed", ge=0.0)
+    d2_hat0: float = param(0.0, "initial d2_hat; NOT printed", ge=0.0)
+
+
+@register
+class ANFTSMC(SwitchingController):
+    """Adaptive NFTSMC (30)-(33) inside the T1 switching strategy (40)-(41)."""
+
+    name = "anftsmc"
+    Gains = ANFTSMCGains
+    presets = {
+        "paper": ANFTSMCGains(),
+        "boundary_layer": ANFTSMCGains(boundary_layer=0.01),
+    }
+    memory_names = ("d0_hat", "d1_hat", "d2_hat")
+
+    def initial_memory(self):
+        g = self.gains
+        return (g.d0_hat0, g.d1_hat0, g.d2_hat0)
+
+    def law(self, t, z0, z1, z2, memory, dt, ops):
+        g = self.gains
+        d0h, d1h, d2h = memory
+        if t <= g.T1:
+            u1, sigma, az1, az2 = sliding_u1(g, z1, z2, d0h, d1h, d2h, ops)  # (30)
+            w = abs(sigma) * az2 ** (g.beta1 - 1.0)
+            memory = (
+                d0h + dt * g.mu0 * w,  # (31)
+                d1h + dt * g.mu1 * w * az1,  # (32)
+                d2h + dt * g.mu2 * abs(sigma) * az2**g.beta1,  # (33)
+            )
+            return g.A0, u1, memory, (sigma,)
+        u0 = fixed_time_u0(g, z0, ops)  # (40)
+        u1 = -g.K2 * ops.switch(z2, g.boundary_layer)  # (41), t > T1
+        return u0, u1, memory, (_nan_like(z0),)

@@ -1,0 +1,98 @@
+"""The controller interface: plant-agnostic math from (t, chained state) to chained inputs.
+
+A controller maps time ``t`` (s) and the chained state ``(z0, z1, z2)`` of eq. (9) to the chained
+inputs ``(u0, u1)``. It never sees a plant: the ideal model and the MuJoCo robot drive the same
+object. Gains are a frozen dataclass fixed at construction. Anything the controller integrates
+itself (the adaptive estimates of ANFTSMC) is its *memory*, passed in and returned explicitly, so
+one controller object can serve a single run and a batch of runs at once.
+
+To add a controller, subclass :class:`Controller`, give it a ``Gains`` dataclass and a
+``presets`` dict, implement :meth:`Controller.law`, and decorate it with
+:func:`ftctrl.controllers.register`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar
+
+from ..mathops import ARRAY, SCALAR, Ops
+
+
+class Controller:
+    """Base class. Subclasses set the class attributes and implement :meth:`law`.
+
+    Class attributes:
+        name: registry name used in scenarios (``controller.name``).
+        Gains: frozen dataclass of gains, every field a number with a doc string.
+        presets: ``{preset name: Gains instance}``; ``"paper"`` holds the printed values.
+        memory_names: names of the controller's own integrated states (logged per step).
+        signal_names: names of extra per-step outputs, e.g. ``("sigma",)``.
+        claims_fixed_time: whether the paper claims a fixed-time bound for this law.
+    """
+
+    name: ClassVar[str] = ""
+    Gains: ClassVar[type]
+    presets: ClassVar[dict[str, Any]] = {}
+    memory_names: ClassVar[tuple[str, ...]] = ()
+    signal_names: ClassVar[tuple[str, ...]] = ()
+    claims_fixed_time: ClassVar[bool] = False
+
+    def __init__(self, gains: Any | None = None):
+        if gains is None:
+            gains = self.presets["paper"]
+        if not isinstance(gains, self.Gains):
+            raise TypeError(f"{type(self).__name__} needs {self.Gains.__name__}, got {type(gains).__name__}")
+        self.gains = gains
+
+    @classmethod
+    def from_preset(cls, preset: str = "paper", **overrides: float) -> Controller:
+        return cls(dataclasses.replace(cls.presets[preset], **overrides))
+
+    # --- the law -----------------------------------------------------------------------------
+    def initial_memory(self) -> tuple[float, ...]:
+        """Initial values of :attr:`memory_names` (floats; broadcast over a batch)."""
+        return ()
+
+    def law(self, t: float, z0, z1, z2, memory: tuple, dt: float, ops: Ops):
+        """Evaluate the control law once.
+
+        Args:
+            t: time in s (a float, shared by every member of a batch).
+            z0, z1, z2: chained state, floats or arrays of shape (batch,).
+            memory: the controller's integrated states at ``t`` (tuple, same layout as
+                :meth:`initial_memory`).
+            dt: the hold until the next call, in s (for integrating memory).
+            ops: math backend, :data:`~ftctrl.mathops.SCALAR` or :data:`~ftctrl.mathops.ARRAY`.
+
+        Returns:
+            ``(u0, u1, memory_next, signals)`` with ``signals`` ordered as :attr:`signal_names`.
+        """
+        raise NotImplementedError
+
+    def step(self, t: float, z: tuple, memory: tuple, dt: float):
+        """Scalar fast path: ``z`` is three floats."""
+        return self.law(t, z[0], z[1], z[2], memory, dt, SCALAR)
+
+    def step_batch(self, t: float, z: tuple, memory: tuple, dt: float):
+        """Batched path: ``z`` is three arrays of shape (batch,)."""
+        return self.law(t, z[0], z[1], z[2], memory, dt, ARRAY)
+
+    # --- theory hooks ------------------------------------------------------------------------
+    @property
+    def switch_time(self) -> float | None:
+        """Time of the switching strategy (T1), if the law has one."""
+        return getattr(self.gains, "T1", None)
+
+    def z0_comparison(self) -> tuple[tuple[tuple[float, float], ...], float] | None:
+        """The z0 law after T1 as ``u0 = -sum(c * sig(z0)^p) - k sign(z0)``.
+
+        Returns ``(((c, p), ...), k)`` so :mod:`ftctrl.theory` can bound its settling time, or
+        ``None`` if the controller makes no fixed-time claim for the z0 subsystem.
+        """
+        return None
+
+    def z2_hold_gain(self) -> float | None:
+        """Gain of the post-switch law ``U1 = -K sign(Z2)`` (K2, v_i), if any: it must exceed
+        sup|D1| to hold Z2 at 0 after T1."""
+        return None

@@ -1,0 +1,203 @@
+"""The sampled-data loop: one place where a controller drives a plant.
+
+Every ``dt`` the controller reads the chained state and returns ``(u0, u1)``; the plant holds
+them constant (zero-order hold) over the interval. Both plants are driven by this loop, so an
+ideal-versus-physics comparison differs only in the plant.
+
+Time-series layout: one row per control step k = 0 .. n-1, with the state at t_k, the inputs
+applied on [t_k, t_k + dt), the controller's signals at t_k and its memory at t_k. The state
+after the last step is ``Trajectory.final``. A failed run keeps the rows before the failure.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .controllers.base import Controller
+from .plants.base import Failure, Plant, RunFailure
+
+
+@dataclass
+class Trajectory:
+    """Result of one run.
+
+    Attributes:
+        columns: name -> array of shape (n_rows,): ``t, z0, z1, z2, u0, u1``, the controller's
+            signals and memory, then the plant's columns (``x, y, theta, D0, D1`` ...).
+        final: the state after the last completed step (``t, z0, z1, z2``, memory, ``x, y,
+            theta``).
+        failure: ``None`` for a completed run.
+        dt: control interval (s); n_steps: steps requested.
+    """
+
+    columns: dict[str, np.ndarray]
+    final: dict[str, float]
+    failure: Failure | None
+    dt: float
+    n_steps: int
+    controller: str = ""
+    plant: str = ""
+    signal_names: tuple[str, ...] = ()
+    memory_names: tuple[str, ...] = ()
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.columns["t"])
+
+    def samples(self, name: str) -> np.ndarray:
+        """Column ``name`` with the final value appended (n_rows + 1 samples), for states."""
+        return np.append(self.columns[name], self.final[name])
+
+    def times(self) -> np.ndarray:
+        return np.append(self.columns["t"], self.final["t"])
+
+
+def simulate(controller: Controller, plant: Plant, n_steps: int) -> Trajectory:
+    """Run ``controller`` on ``plant`` for ``n_steps`` holds of ``plant.dt`` (scalar fast path)."""
+    dt = plant.dt
+    z = plant.reset()
+    mem = controller.initial_memory()
+    rows: list[tuple] = []
+    append = rows.append
+    step_c = controller.step
+    step_p = plant.step
+    failure = None
+    k = 0
+    try:
+        for k in range(n_steps):
+            t = k * dt
+            u0, u1, mem_next, sig = step_c(t, z, mem, dt)
+            append((t, z[0], z[1], z[2], u0, u1, *sig, *mem))
+            z = step_p(k, u0, u1)
+            mem = mem_next
+    except RunFailure as err:
+        failure = Failure(err.reason, (k + 1) * dt, err.state)
+    except ArithmeticError as err:  # e.g. float overflow inside the control law
+        failure = Failure(f"arithmetic error in the controller: {err}", k * dt, {"z0": z[0], "z1": z[1], "z2": z[2]})
+        rows = rows[:k]
+    n_rows = len(rows)
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
+    data = np.array(rows, dtype=float).reshape(n_rows, len(names))
+    columns = {name: data[:, i].copy() for i, name in enumerate(names)}
+    if failure is not None and n_rows:
+        # the last good state is the one at the last logged row
+        last = data[-1]
+        zf, memf = tuple(last[1:4]), tuple(last[6 + len(controller.signal_names) :])
+        tf = float(last[0])
+    else:
+        zf, memf, tf = z, mem, n_steps * dt
+    final = {"t": float(tf), "z0": float(zf[0]), "z1": float(zf[1]), "z2": float(zf[2])}
+    final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
+    zs = np.vstack([data[:, 1:4], np.array(zf, dtype=float)[None, :]]) if n_rows else np.array([zf], dtype=float)
+    plant_cols = plant.columns(zs, n_rows)
+    columns.update(plant_cols)
+    final.update(_final_pose(plant, zs))
+    return Trajectory(
+        columns,
+        final,
+        failure,
+        dt,
+        n_steps,
+        controller=controller.name,
+        plant=plant.name,
+        signal_names=controller.signal_names,
+        memory_names=controller.memory_names,
+    )
+
+
+def _final_pose(plant, zs) -> dict[str, float]:
+    final_pose = getattr(plant, "final_pose", None)
+    if final_pose is not None:
+        return final_pose()
+    return {"x": float(zs[-1, 0]), "y": float(zs[-1, 1]), "theta": float(np.arctan(zs[-1, 2]))}
+
+
+def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajectory]:
+    """Run ``controller`` on a batched plant (e.g. :class:`~ftctrl.plants.ideal.IdealPlantBatch`).
+
+    All members share the time grid; each fails independently (its state is then frozen and it
+    stops being logged). Returns one :class:`Trajectory` per member, equal to what
+    :func:`simulate` gives for that member alone (the tests check this).
+    """
+    dt = plant.dt
+    B = plant.batch
+    z = plant.reset()
+    mem = tuple(np.full(B, m, dtype=float) for m in controller.initial_memory())
+    n_sig, n_mem = len(controller.signal_names), len(controller.memory_names)
+    ncol = 6 + n_sig + n_mem
+    log = np.full((n_steps, ncol, B), np.nan)
+    alive = np.ones(B, dtype=bool)
+    rows_of = np.full(B, n_steps, dtype=np.int64)
+    failures: list[Failure | None] = [None] * B
+    final_z = None
+    with np.errstate(all="ignore"):
+        for k in range(n_steps):
+            t = k * dt
+            u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
+            u0 = np.broadcast_to(u0, (B,))
+            u1 = np.broadcast_to(u1, (B,))
+            row = log[k]
+            row[0] = t
+            row[1], row[2], row[3] = z
+            row[4], row[5] = u0, u1
+            for i, s in enumerate(sig):
+                row[6 + i] = s
+            for i, m in enumerate(mem):
+                row[6 + n_sig + i] = m
+            z, failed_now = plant.step(k, u0, u1, alive)
+            if failed_now.any():
+                for i in np.flatnonzero(failed_now):
+                    reason, state = plant.failure_state(i)
+                    failures[i] = Failure(reason, (k + 1) * dt, state)
+                    rows_of[i] = k + 1
+                alive &= ~failed_now
+            mem = tuple(np.where(alive, mn, mo) for mn, mo in zip(mem_next, mem))
+            if not alive.any():
+                break
+        final_z = z
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
+    out = []
+    for b in range(B):
+        n_rows = int(rows_of[b])
+        data = log[:n_rows, :, b]
+        cols = {name: data[:, i].copy() for i, name in enumerate(names)}
+        if failures[b] is None:
+            zf = tuple(float(v[b]) for v in final_z)
+            memf = tuple(float(m[b]) for m in mem)
+            tf = n_steps * dt
+        else:
+            last = data[-1]
+            zf, memf, tf = tuple(last[1:4]), tuple(last[6 + n_sig :]), float(last[0])
+        final = {"t": float(tf), "z0": float(zf[0]), "z1": float(zf[1]), "z2": float(zf[2])}
+        final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
+        zs = np.vstack([data[:, 1:4], np.array(zf, dtype=float)[None, :]])
+        cols.update(_batch_plant_columns(plant, zs, n_rows, b))
+        final.update({"x": float(zs[-1, 0]), "y": float(zs[-1, 1]), "theta": float(np.arctan(zs[-1, 2]))})
+        out.append(
+            Trajectory(
+                cols,
+                final,
+                failures[b],
+                dt,
+                n_steps,
+                controller=controller.name,
+                plant=plant.name,
+                signal_names=controller.signal_names,
+                memory_names=controller.memory_names,
+            )
+        )
+    return out
+
+
+def _batch_plant_columns(plant, zs, n_rows, b):
+    d0, d1 = plant.D_at
+    d0 = d0[:n_rows, b] if d0.ndim == 2 else d0[:n_rows]
+    d1 = d1[:n_rows, b] if d1.ndim == 2 else d1[:n_rows]
+    return {"x": zs[:n_rows, 0], "y": zs[:n_rows, 1], "theta": np.arctan(zs[:n_rows, 2]), "D0": d0, "D1": d1}

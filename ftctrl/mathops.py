@@ -1,0 +1,60 @@
+"""Element-wise math backends shared by the controllers and the ideal plants.
+
+Every control law and plant right-hand side in ftctrl is written once, against an ``Ops``
+backend, and evaluated either on Python floats (:data:`SCALAR`, the fast path for a single
+run) or on numpy arrays with a leading batch axis (:data:`ARRAY`, for sweeps). Only
+element-wise operations are used, so both backends compute the same numbers; the tests check
+that they agree.
+
+Conventions (paper, Section 2): ``sign(0) = 0`` and ``sig(x)^p = |x|^p sign(x)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _sign_scalar(x: float) -> float:
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (x if x != x else 0.0))
+
+
+def _sat_scalar(x: float) -> float:
+    return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+
+
+def _sat_array(x: np.ndarray) -> np.ndarray:
+    return np.clip(x, -1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Ops:
+    """A math backend: ``sign``, ``sat`` (clip to [-1, 1]), ``sin``, ``cos``, ``tan``, ``atan``.
+
+    ``abs`` and ``**`` are Python's own operators, which work on floats and arrays alike.
+    """
+
+    name: str
+    sign: Callable
+    sat: Callable
+    sin: Callable
+    cos: Callable
+    tan: Callable
+    atan: Callable
+
+    def sig(self, x, p: float):
+        """``sig(x)^p = |x|^p sign(x)`` (paper notation); ``sig(0)^p = 0`` for p > 0."""
+        return abs(x) ** p * self.sign(x)
+
+    def switch(self, x, width: float):
+        """``sign(x)``, or the boundary-layer substitute ``sat(x / width)`` when ``width > 0``."""
+        if width > 0.0:
+            return self.sat(x / width)
+        return self.sign(x)
+
+
+SCALAR = Ops("scalar", _sign_scalar, _sat_scalar, math.sin, math.cos, math.tan, math.atan)
+ARRAY = Ops("array", np.sign, _sat_array, np.sin, np.cos, np.tan, np.arctan)

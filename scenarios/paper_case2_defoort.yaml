@@ -1,0 +1,9 @@
+# Paper, Section 4, case 2: disturbance (43), Defoort et al. 2016 (45)-(46) as printed.
+name: paper_case2_defoort
+description: "paper case 2 (43), Defoort et al. 2016 (45)-(46), printed gains"
+plant: ideal
+duration: 12.0
+control_dt: 1.0e-4
+initial: {x: 1.0, y: 1.0, theta: 0.4636476}
+controller: {name: defoort2016, preset: paper}
+disturbance: {preset: case2}
