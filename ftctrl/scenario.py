@@ -1,10 +1,10 @@
 """Scenarios: YAML files converted strictly into frozen, typed objects.
 
-A scenario is loaded with ``yaml.safe_load``, command-line overrides (``--set a.b=value``) are
-applied to the parsed data, and :func:`ftctrl.config.convert` builds a :class:`Scenario`.
-Every key not marked required has a default; ``ftctrl keys`` (and docs/scenarios.md) lists them.
-Any problem is a :class:`~ftctrl.config.ConfigError` naming the file, the key and what was
-expected.
+A scenario is loaded with ``yaml.safe_load`` (a SafeLoader that also reads ``1e-4`` as a
+float), command-line overrides (``--set a.b=value``) are applied to the parsed data, and
+:func:`ftctrl.config.convert` builds a :class:`Scenario`. Every key not marked required has a
+default; ``ftctrl keys`` (and docs/scenarios.md) lists them. Any problem is a
+:class:`~ftctrl.config.ConfigError` naming the file, the key and what was expected.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -146,6 +147,23 @@ class Scenario:
 # --- loading -------------------------------------------------------------------------------------
 
 
+class _Loader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads ``1e-4`` as a float (YAML 1.2; PyYAML's 1.1 rules
+    read it as a string). Nothing else changes: no tags, no object construction."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def safe_load(text: str):
+    """``yaml.safe_load`` with YAML 1.2 exponent floats (see :class:`_Loader`)."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader is a SafeLoader
+
+
 def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file with ``yaml.safe_load``; errors name the file (and line)."""
     path = Path(path)
@@ -156,7 +174,7 @@ def read_yaml(path: str | Path) -> Any:
     except OSError as err:
         raise ConfigError("", f"a readable file ({err.strerror})", source=str(path)) from None
     try:
-        return yaml.safe_load(text)
+        return safe_load(text)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "<parse>"
@@ -173,7 +191,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not all(parts):
         raise ConfigError(key, "a dotted key path like controller.gains.K2", source="--set")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = safe_load(raw) if raw.strip() else None
     except yaml.YAMLError:
         raise ConfigError(key, "a YAML scalar, list or mapping after '='", raw, source="--set") from None
     return parts, value

@@ -63,17 +63,20 @@ def comparison_bound(terms, k: float, d_bar: float = 0.0, v0: float = math.inf) 
     def rate(v):
         return sum(c * v**p for c, p in terms) + k_eff
 
-    lo, hi = 1e-12, min(v0, 1e12)
+    lo, hi = 1e-30, min(v0, 1e12)
     if hi <= lo:
         return hi / rate(hi)
     s = np.linspace(math.log(lo), math.log(hi), 20001)
     v = np.exp(s)
     integrand = v / rate(v)
-    total = float(np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(s)))
-    total += lo / rate(lo)  # [0, lo]: rate ~ constant there
+    h = s[1] - s[0]  # composite Simpson on the log grid (20001 points: even number of intervals)
+    total = float(h / 3.0 * (integrand[0] + integrand[-1] + 4.0 * integrand[1:-1:2].sum() + 2.0 * integrand[2:-1:2].sum()))
+    if k_eff > 0.0:  # [0, lo]: the rate is ~ k_eff there
+        total += lo / k_eff
+    else:  # ... or dominated by the smallest power
+        c, p = min(((c, p) for c, p in terms if c > 0), key=lambda cp: cp[1])
+        total += lo ** (1.0 - p) / (c * (1.0 - p))
     if math.isinf(v0):  # [hi, inf): dominated by the largest power
         c, p = max(((c, p) for c, p in terms if p > 1.0), key=lambda cp: cp[1])
         total += hi ** (1.0 - p) / (c * (p - 1.0))
-    elif v0 > hi:
-        total += 0.0
     return total

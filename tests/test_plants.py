@@ -122,7 +122,9 @@ def test_nan_from_controller_is_a_failed_run():
 
 
 def test_blow_up_is_a_failed_run():
-    tr = simulate(ConstantInput(1e5, 0.0), IdealPlant("chained", (0.0, 0.0, 0.0), PRESETS["none"], 1.0, 100, state_limit=1e6), 100)
+    tr = simulate(
+        ConstantInput(1e5, 0.0), IdealPlant("chained", (0.0, 0.0, 0.0), PRESETS["none"], 1.0, 100, state_limit=1e6), 100
+    )
     assert not tr.ok and "blow-up" in tr.failure.reason and tr.failure.t == pytest.approx(11.0)
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .terms import Constant, Cos, Noise, Sin, Step, Tanh, Term, register_term, term_types
+from .terms import Constant, Cos, Noise, Sin, Step, Tanh, Term, register_term, term_types, unregister_term
 
 
 @dataclass(frozen=True)
@@ -73,4 +73,5 @@ __all__ = [
     "Noise",
     "register_term",
     "term_types",
+    "unregister_term",
 ]

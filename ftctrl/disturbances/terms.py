@@ -30,6 +30,10 @@ def register_term(cls: type[Term]) -> type[Term]:
     return cls
 
 
+def unregister_term(name: str) -> None:
+    _TERMS.pop(name, None)
+
+
 def term_types() -> dict[str, type[Term]]:
     return dict(_TERMS)
 
