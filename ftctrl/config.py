@@ -116,7 +116,8 @@ def type_text(tp: Any) -> str:
         args = [a for a in get_args(tp) if a is not type(None)]
         return " or ".join(type_text(a) for a in args) + " or null"
     if origin is tuple:
-        return f"a list of {type_text(get_args(tp)[0])}"
+        inner = get_args(tp)[0]
+        return "a list of mappings" if dataclasses.is_dataclass(inner) else f"a list of {type_text(inner)}"
     if dataclasses.is_dataclass(tp):
         return "a mapping"
     return getattr(tp, "__name__", str(tp))

@@ -28,5 +28,5 @@ def text_table(headers: list[str], rows: list[list]) -> str:
 
 def markdown_table(headers: list[str], rows: list[list]) -> str:
     out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
-    out += ["| " + " | ".join(fmt(c) for c in r) + " |" for r in rows]
+    out += ["| " + " | ".join(fmt(c).replace("|", "\\|") for c in r) + " |" for r in rows]
     return "\n".join(out)

@@ -43,6 +43,11 @@ class ANFTSMC(SwitchingController):
     presets = {
         "paper": ANFTSMCGains(),
         "boundary_layer": ANFTSMCGains(boundary_layer=0.01),
+        # NOT the paper's values. With the printed a = 0.1 the equivalent control (19), with its
+        # coefficient 1/(beta1 a) = 6, balances the switching term (20) at a small |Z2| and the
+        # reaching phase stalls there for small initial states (docs/reproduction.md). a = 0.5
+        # raises that stall speed and h2 = 2 adds reaching margin; all else as printed.
+        "tuned": ANFTSMCGains(a=0.5, h2=2.0),
     }
     memory_names = ("d0_hat", "d1_hat", "d2_hat")
 

@@ -59,6 +59,9 @@ class Defoort2016(Controller):
     presets = {
         "paper": DefoortGains(),
         "boundary_layer": DefoortGains(boundary_layer=0.01),
+        # NOT the printed value: v_i = 0.3 is below sup|D1| of cases (42) and (44) (0.8, 0.5), so
+        # -v_i sign(eps2) cannot hold eps2 at 0 after T1. v_i = 1.0 matches ANFTSMC's K2.
+        "tuned": DefoortGains(v_i=1.0),
     }
     signal_names = ("sigma",)
     claims_fixed_time = True

@@ -112,6 +112,7 @@ class NFTSMC(SwitchingController):
     presets = {
         "paper": NFTSMCGains(),
         "boundary_layer": NFTSMCGains(boundary_layer=0.01),
+        "tuned": NFTSMCGains(a=0.5, h2=2.0),  # NOT printed; same reason as anftsmc's "tuned"
     }
 
     def law(self, t, z0, z1, z2, memory, dt, ops):
