@@ -11,7 +11,7 @@ after the last step is ``Trajectory.final``. A failed run keeps the rows before 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,7 +41,6 @@ class Trajectory:
     plant: str = ""
     signal_names: tuple[str, ...] = ()
     memory_names: tuple[str, ...] = ()
-    extras: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -178,7 +177,7 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
         final = {"t": float(tf), "z0": float(zf[0]), "z1": float(zf[1]), "z2": float(zf[2])}
         final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
         zs = np.vstack([data[:, 1:4], np.array(zf, dtype=float)[None, :]])
-        cols.update(_batch_plant_columns(plant, zs, n_rows, b))
+        cols.update(plant.columns(zs, n_rows, b))
         final.update({"x": float(zs[-1, 0]), "y": float(zs[-1, 1]), "theta": float(np.arctan(zs[-1, 2]))})
         out.append(
             Trajectory(
@@ -194,10 +193,3 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
             )
         )
     return out
-
-
-def _batch_plant_columns(plant, zs, n_rows, b):
-    d0, d1 = plant.D_at
-    d0 = d0[:n_rows, b] if d0.ndim == 2 else d0[:n_rows]
-    d1 = d1[:n_rows, b] if d1.ndim == 2 else d1[:n_rows]
-    return {"x": zs[:n_rows, 0], "y": zs[:n_rows, 1], "theta": np.arctan(zs[:n_rows, 2]), "D0": d0, "D1": d1}

@@ -156,3 +156,22 @@ def test_paper_presets_hold_printed_values():
     printed.update(zeta_mu2=0.3, phi1=4.2, phi2=4.2, v_i=0.3)
     for k, v in printed.items():
         assert getattr(d, k) == v, k
+
+
+def test_non_paper_presets_differ_only_where_documented():
+    import dataclasses
+
+    expected = {
+        ("anftsmc", "tuned"): {"a", "h2"},
+        ("nftsmc", "tuned"): {"a", "h2"},
+        ("defoort2016", "tuned"): {"v_i"},
+        ("anftsmc", "boundary_layer"): {"boundary_layer"},
+        ("nftsmc", "boundary_layer"): {"boundary_layer"},
+        ("defoort2016", "boundary_layer"): {"boundary_layer"},
+    }
+    for name in controllers.names():
+        cls = controllers.get(name)
+        paper = dataclasses.asdict(cls.presets["paper"])
+        for preset, gains in cls.presets.items():
+            diff = {k for k, v in dataclasses.asdict(gains).items() if paper[k] != v}
+            assert diff == expected.get((name, preset), set()), (name, preset, diff)

@@ -201,6 +201,12 @@ class IdealPlantBatch:
         self._s = tuple(np.where(keep, new, old) for new, old in zip(s, self._s))
         return self.chained_state(), failed_now
 
+    def columns(self, z, n_rows: int, member: int) -> dict:
+        """Per-step columns of batch member ``member`` (see :meth:`Plant.columns`)."""
+        z = np.asarray(z)
+        d0, d1 = (d[:n_rows, member] if d.ndim == 2 else d[:n_rows] for d in self.D_at)
+        return {"x": z[:n_rows, 0], "y": z[:n_rows, 1], "theta": np.arctan(z[:n_rows, 2]), "D0": d0, "D1": d1}
+
     def failure_state(self, i: int) -> tuple[str, dict]:
         """Reason and state of member ``i`` that failed in the last ``step``."""
         s = tuple(float(v[i]) for v in self._bad)
