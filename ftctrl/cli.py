@@ -57,8 +57,14 @@ def cmd_run(args) -> int:
     scn = _load(args)
     plant = args.plant or scn.plant
     out = Path(args.out) if args.out else Path("results") / scn.name
-    runs = runner.run(scn, plant)
-    results.write(out, scn, runs)
+    try:
+        runs = runner.run(scn, plant)
+    except ConfigError as err:  # found while building a plant (e.g. the mujoco: section)
+        raise err.with_source(str(resolve_scenario(args.scenario))) from None
+    extra = None
+    if len(runs) == 2:
+        extra = {"comparison": runner.comparison(runs[0], runs[1])}
+    results.write(out, scn, runs, extra)
     print(f"scenario {scn.name}  hash {scn.hash()}  ({scn.n_steps} steps of {scn.control_dt:g} s)")
     print(run_table(runs))
     for r in runs:
@@ -66,12 +72,25 @@ def cmd_run(args) -> int:
             fl = r.trajectory.failure
             state = ", ".join(f"{k}={fmt(v)}" for k, v in fl.state.items())
             print(f"FAILED [{r.plant}] at t={fl.t:.4f} s: {fl.reason} ({state})")
+    if extra:
+        cmp = extra["comparison"]
+        print(
+            "ideal vs mujoco: max position deviation "
+            f"{fmt(cmp['max_position_deviation'])} m, max heading deviation {fmt(cmp['max_heading_deviation'])} rad, "
+            f"settling-time difference {fmt(cmp['settling_time_difference'])} s"
+        )
     print(f"wrote {out}/summary.json")
     return EXIT_OK if all(r.status == "ok" for r in runs) else EXIT_RUN_FAILED
 
 
 def cmd_validate(args) -> int:
+    from . import runner
+
     scn = _load(args)
+    try:
+        runner.check(scn, args.plant)
+    except ConfigError as err:
+        raise err.with_source(str(resolve_scenario(args.scenario))) from None
     print(f"ok: {scn.name} (hash {scn.hash()}, {scn.n_steps} steps, controller {scn.controller.name}/{scn.controller.preset})")
     return EXIT_OK
 
@@ -151,12 +170,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("run", help="run a scenario and write results")
     scenario_args(sp)
-    sp.add_argument("--plant", choices=["ideal"], help="plant to run on (default: the scenario's)")
+    sp.add_argument("--plant", choices=["ideal", "mujoco", "both"], help="plant to run on (default: the scenario's)")
     sp.add_argument("--out", help="results directory (default results/<scenario name>)")
     sp.set_defaults(func=cmd_run)
 
-    sp = sub.add_parser("validate", help="check a scenario without running it")
+    sp = sub.add_parser("validate", help="check a scenario without running it (builds the physics model)")
     scenario_args(sp)
+    sp.add_argument("--plant", choices=["ideal", "mujoco", "both"], help="plant to check (default: the scenario's)")
     sp.set_defaults(func=cmd_validate)
 
     sp = sub.add_parser("list", help="bundled scenarios, controllers, presets")

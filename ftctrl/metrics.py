@@ -57,6 +57,28 @@ def reaching_time(t: np.ndarray, sigma: np.ndarray, tol: float) -> float | None:
     return settling_time(t[: last + 1], sigma[: last + 1], tol)
 
 
+def physics_metrics(c: dict, dt: float) -> dict[str, float | None]:
+    """Physics-only metrics (MuJoCo plant):
+
+    - ``peak_torque``: max |wheel torque| [N m]; ``time_in_saturation``: time the inverse map
+      saturated the wheel commands [s] (``saturation_fraction`` of the run);
+    - ``peak_slip_lateral``, ``rms_slip_lateral``: lateral velocity at the axle midpoint [m/s];
+    - ``peak_slip_long``: max |rim speed - ground speed| over both wheels [m/s].
+    """
+    n = len(c["t"])
+    if n == 0:
+        return {}
+    lat = c["slip_lateral"]
+    return {
+        "peak_torque": float(max(np.max(np.abs(c["torque_l"])), np.max(np.abs(c["torque_r"])))),
+        "time_in_saturation": float(np.sum(c["saturated"]) * dt),
+        "saturation_fraction": float(np.mean(c["saturated"])),
+        "peak_slip_lateral": float(np.max(np.abs(lat))),
+        "rms_slip_lateral": float(np.sqrt(np.mean(lat**2))),
+        "peak_slip_long": float(max(np.max(np.abs(c["slip_long_l"])), np.max(np.abs(c["slip_long_r"])))),
+    }
+
+
 def _none_if_nan(v: float) -> float | None:
     return None if (v is None or not math.isfinite(v)) else float(v)
 
@@ -110,6 +132,8 @@ def compute(
     m["tv_u0"] = total_variation_rate(u0, duration)
     m["tv_u1"] = total_variation_rate(u1, duration)
     m["duration_simulated"] = float(t[-1])
+    if "torque_l" in c:
+        m.update(physics_metrics(c, dt))
     if controller is not None:
         m.update(_fixed_time(traj, controller, tolerance, d_bounds, m["settling_time"]))
     return m

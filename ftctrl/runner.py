@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from . import metrics
 from .loop import Trajectory, simulate, simulate_batch
@@ -68,12 +71,81 @@ def _metrics(scn: Scenario, traj: Trajectory, controller) -> dict:
     )
 
 
-PLANTS = {"ideal": run_ideal}
+def make_mujoco_plant(scn: Scenario):
+    """Build (and so check) the physics plant; raises ConfigError for a bad ``mujoco:`` section."""
+    from .plants.physics import MujocoPlant  # only the physics plant imports mujoco
+
+    return MujocoPlant(
+        scn.mujoco,
+        (scn.initial.x, scn.initial.y, scn.initial.theta),
+        scn.disturbance.build(),
+        scn.control_dt,
+        scn.n_steps,
+        theta_margin=scn.failure.theta_margin,
+        state_limit=scn.failure.state_limit,
+    )
+
+
+def run_mujoco(scn: Scenario, plant=None) -> Run:
+    """Run ``scn`` on the MuJoCo plant, with the same controller settings as the ideal plant."""
+    controller = scn.controller.build()
+    plant = plant if plant is not None else make_mujoco_plant(scn)
+    traj = simulate(controller, plant, scn.n_steps)
+    return Run("mujoco", traj, _metrics(scn, traj, controller))
+
+
+def plants_of(scn: Scenario, plant: str | None = None) -> list[str]:
+    plant = plant or scn.plant
+    if plant == "both":
+        return ["ideal", "mujoco"]
+    if plant not in ("ideal", "mujoco"):
+        raise ValueError(f"unknown plant {plant!r}")
+    return [plant]
+
+
+def check(scn: Scenario, plant: str | None = None) -> None:
+    """Everything that can be checked without running: builds the physics model if used."""
+    if "mujoco" in plants_of(scn, plant):
+        make_mujoco_plant(scn)
 
 
 def run(scn: Scenario, plant: str | None = None) -> list[Run]:
-    """Run a scenario on its plant (or ``plant``); returns one :class:`Run` per plant."""
-    plant = plant or scn.plant
-    if plant not in PLANTS:
-        raise ValueError(f"unknown plant {plant!r}")
-    return [PLANTS[plant](scn)]
+    """Run a scenario on its plant(s) (or ``plant``: ideal, mujoco, both); one :class:`Run` each.
+
+    Every plant is built first, so a bad ``mujoco:`` section fails before anything runs.
+    """
+    names = plants_of(scn, plant)
+    built = {"mujoco": make_mujoco_plant(scn)} if "mujoco" in names else {}
+    out = []
+    for name in names:
+        out.append(run_ideal(scn) if name == "ideal" else run_mujoco(scn, built["mujoco"]))
+    return out
+
+
+def comparison(ideal: Run, physics: Run) -> dict:
+    """Ideal vs physics over their common rows: position [m] and heading [rad] deviations,
+    settling-time difference (physics - ideal, s; null if either never settles)."""
+    a, b = ideal.trajectory.columns, physics.trajectory.columns
+    n = min(len(a["t"]), len(b["t"]))
+    if n == 0:
+        return {"max_position_deviation": None, "max_heading_deviation": None, "settling_time_difference": None}
+    dx = a["x"][:n] - b["x"][:n]
+    dy = a["y"][:n] - b["y"][:n]
+    pos = np.hypot(dx, dy)
+    dth = np.angle(np.exp(1j * (a["theta"][:n] - b["theta"][:n])))
+    sa, sb = ideal.metrics.get("settling_time"), physics.metrics.get("settling_time")
+    return {
+        "max_position_deviation": float(np.max(pos)),
+        "mean_position_deviation": float(np.mean(pos)),
+        "final_position_deviation": float(
+            math.hypot(
+                ideal.trajectory.final["x"] - physics.trajectory.final["x"],
+                ideal.trajectory.final["y"] - physics.trajectory.final["y"],
+            )
+        ),
+        "max_heading_deviation": float(np.max(np.abs(dth))),
+        "settling_time_ideal": sa,
+        "settling_time_mujoco": sb,
+        "settling_time_difference": (sb - sa) if (sa is not None and sb is not None) else None,
+        "compared_rows": int(n),
+    }

@@ -22,6 +22,7 @@ import yaml
 from . import controllers
 from .config import ConfigError, convert, param, to_plain, unknown_key
 from .disturbances import PRESETS, Disturbance, Term
+from .plants.physics_config import MujocoSpec
 
 SCHEMA_VERSION = 1
 
@@ -117,12 +118,13 @@ class Scenario:
     control_dt: float = param(doc="controller sample time / zero-order-hold interval [s]", gt=0.0)
     initial: Initial = param(doc="initial pose")
     description: str = param("", "free text")
-    plant: Literal["ideal"] = param("ideal", "which plant runs the scenario")
+    plant: Literal["ideal", "mujoco", "both"] = param("ideal", "which plant runs the scenario (both: ideal and mujoco)")
     controller: ControllerSpec = field(default_factory=ControllerSpec, metadata={"doc": "controller, preset, gains"})
     disturbance: DisturbanceSpec = param(DisturbanceSpec(), "D0(t), D1(t) of (9)")
     ideal: IdealSpec = param(IdealSpec(), "ideal plant settings")
     metrics: MetricsSpec = param(MetricsSpec(), "metric settings")
     failure: FailureSpec = param(FailureSpec(), "numerical-failure settings")
+    mujoco: MujocoSpec = param(MujocoSpec(), "physics plant settings (plant: mujoco or both)")
 
     def __post_init__(self):
         if not self.name or not all(c.isalnum() or c in "-_." for c in self.name):

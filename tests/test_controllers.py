@@ -163,6 +163,7 @@ def test_non_paper_presets_differ_only_where_documented():
 
     expected = {
         ("anftsmc", "tuned"): {"a", "h2"},
+        ("anftsmc", "physics"): {"a", "h2", "h1", "boundary_layer"},
         ("nftsmc", "tuned"): {"a", "h2"},
         ("defoort2016", "tuned"): {"v_i"},
         ("anftsmc", "boundary_layer"): {"boundary_layer"},

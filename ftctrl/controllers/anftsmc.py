@@ -48,6 +48,11 @@ class ANFTSMC(SwitchingController):
         # reaching phase stalls there for small initial states (docs/reproduction.md). a = 0.5
         # raises that stall speed and h2 = 2 adds reaching margin; all else as printed.
         "tuned": ANFTSMCGains(a=0.5, h2=2.0),
+        # NOT the paper's values. "tuned" asks for yaw rates (|U1| ~ 9 at the start) that the
+        # torque-limited warehouse_amr cannot follow: its heading overshoots into the tan(theta)
+        # singularity. h1 = 0.5 lowers the initial yaw demand and a 0.05 boundary layer removes
+        # the sample-rate chattering the servos cannot follow. Used by the physics scenarios.
+        "physics": ANFTSMCGains(a=0.5, h2=2.0, h1=0.5, boundary_layer=0.05),
     }
     memory_names = ("d0_hat", "d1_hat", "d2_hat")
 

@@ -1,0 +1,460 @@
+"""The MuJoCo plant: a differential-drive robot with real wheel contact, driven by wheel
+velocity servos through the inverse map of (8).
+
+Only this module imports ``mujoco``. It reads the robot by name (``mujoco.robot``), applies the
+``mujoco:`` overrides through ``MjSpec`` at compile time, and per control step:
+
+1. maps the controller's ``(u0, u1)`` to wheel speed commands (:mod:`.inverse_map`) using the
+   heading the controller saw, with explicit saturation;
+2. sets the disturbance wrench on the chassis (``xfrc_applied``, overwritten every control step,
+   held over the step and evaluated at its midpoint): the paper's D0, D1 through the
+   ``servo_inverse`` mapping plus any raw ``mujoco.forces``;
+3. advances ``control_dt / timestep`` physics steps in one ``mj_step(..., nstep)`` call;
+4. checks for numerical failure (MuJoCo warnings, non-finite state, a flipped robot, the
+   tan(theta) singularity) and returns the chained state from the chosen feedback source.
+
+The ``servo_inverse`` mapping (rationale and measurements in models/warehouse_amr/README.md):
+in the unicycle reading D0, D1 perturb the body velocities by ``v_d = D0 / cos(theta)`` and
+``w_d = D1 cos^2(theta)``. Against velocity servos of gain kv the linearised body dynamics are
+``m_eff dv/dt = F - b_v (v - v_cmd)`` with ``b_v = 2 kv / R^2`` (and ``I_eff, b_w = kv L^2 / (2
+R^2)`` in yaw), so the force ``F = m_eff dv_d/dt + b_v v_d`` (torque ``I_eff dw_d/dt + b_w w_d``)
+makes the robot deviate by exactly ``v_d`` (``w_d``) while the wheels neither slip nor saturate.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ..config import ConfigError
+from ..disturbances import Disturbance
+from ..resources import data_dir
+from .base import Plant, RunFailure
+from .inverse_map import DiffDrive
+from .physics_config import Force, MujocoSpec
+
+_INTEGRATORS = {
+    "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+_CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+_WARNINGS = sorted(
+    (w for w in dir(mujoco.mjtWarning) if w.startswith("mjWARN_")), key=lambda w: int(getattr(mujoco.mjtWarning, w))
+)
+
+
+def resolve_model_path(model: str) -> Path:
+    """``mujoco.model``: absolute, relative to the working directory, or to the ftctrl tree."""
+    p = Path(model)
+    if p.is_absolute() or p.exists():
+        return p
+    parts = p.parts
+    if parts and parts[0] == "models":
+        q = data_dir("models").joinpath(*parts[1:])
+        if q.exists():
+            return q
+    return p
+
+
+def build_model(cfg: MujocoSpec) -> mujoco.MjModel:
+    """Compile the scene with the ``mujoco:`` overrides applied through ``MjSpec``.
+
+    Raises :class:`ConfigError` naming the ``mujoco.*`` key when the model or a named part is
+    missing or the model does not compile.
+    """
+    path = resolve_model_path(cfg.model)
+    if not path.exists():
+        raise ConfigError("mujoco.model", "an existing MJCF file", cfg.model)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as err:  # MuJoCo raises ValueError with its parser message
+        raise ConfigError("mujoco.model", f"a valid MJCF file ({_first_line(err)})", cfg.model) from None
+    names = cfg.robot
+    for key, kind, getter in (
+        ("chassis", "body", spec.body),
+        ("root_joint", "joint", spec.joint),
+        ("left_joint", "joint", spec.joint),
+        ("right_joint", "joint", spec.joint),
+        ("left_actuator", "actuator", spec.actuator),
+        ("right_actuator", "actuator", spec.actuator),
+    ):
+        if getter(getattr(names, key)) is None:
+            raise ConfigError(f"mujoco.robot.{key}", f"the name of a {kind} in {path.name}", getattr(names, key))
+    opt = spec.option
+    if cfg.timestep is not None:
+        opt.timestep = cfg.timestep
+    if cfg.integrator is not None:
+        opt.integrator = _INTEGRATORS[cfg.integrator]
+    if cfg.cone is not None:
+        opt.cone = _CONES[cfg.cone]
+    if cfg.impratio is not None:
+        opt.impratio = cfg.impratio
+    if cfg.noslip_iterations is not None:
+        opt.noslip_iterations = cfg.noslip_iterations
+    if cfg.friction is not None:
+        for jname in (names.left_joint, names.right_joint):
+            for g in spec.joint(jname).parent.geoms:
+                g.friction[0] = cfg.friction
+    if cfg.payload_mass > 0:
+        chassis = spec.body(names.chassis)
+        site = spec.site(names.payload_site)
+        pos = list(site.pos) if site is not None else [0.0, 0.0, 0.0]
+        chassis.add_geom(
+            name="ftctrl_payload",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.1, 0.1, 0.05],
+            pos=pos,
+            mass=cfg.payload_mass,
+            contype=0,
+            conaffinity=0,
+            rgba=[0.3, 0.5, 0.9, 1.0],
+        )
+    for aname in (names.left_actuator, names.right_actuator):
+        act = spec.actuator(aname)
+        if cfg.servo_kv is not None:
+            act.gainprm[0] = cfg.servo_kv
+            act.biasprm[2] = -cfg.servo_kv
+        if cfg.torque_limit is not None:
+            act.forcerange = [-cfg.torque_limit, cfg.torque_limit]
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        if cfg.wheel_speed_limit is not None:
+            act.ctrlrange = [-cfg.wheel_speed_limit, cfg.wheel_speed_limit]
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        if cfg.motor_lag > 0:
+            act.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
+            act.dynprm[0] = cfg.motor_lag
+    try:
+        return spec.compile()
+    except Exception as err:
+        raise ConfigError("mujoco", f"a model that compiles ({_first_line(err)})") from None
+
+
+def _first_line(err: Exception) -> str:
+    text = str(err).strip().splitlines()
+    return text[0] if text else type(err).__name__
+
+
+def steps_per_control(model: mujoco.MjModel, control_dt: float) -> int:
+    """Physics steps per control step; ``control_dt`` must be a whole multiple of the timestep."""
+    n = control_dt / model.opt.timestep
+    if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
+        raise ConfigError("control_dt", f"a whole multiple of the physics timestep {model.opt.timestep:g} s", control_dt)
+    return int(round(n))
+
+
+class RobotGeometry:
+    """Radius, track, limits and servo gain read from a compiled model (or given)."""
+
+    def __init__(self, model: mujoco.MjModel, cfg: MujocoSpec):
+        names = cfg.robot
+        jl, jr = model.joint(names.left_joint), model.joint(names.right_joint)
+        self.body_l, self.body_r = int(jl.bodyid[0]), int(jr.bodyid[0])
+        if names.wheel_radius is not None:
+            self.radius = names.wheel_radius
+        else:
+            gid = int(model.body_geomadr[self.body_l])
+            if gid < 0:
+                raise ConfigError("mujoco.robot.wheel_radius", "a number (the left wheel body has no geom to read)")
+            self.radius = float(model.geom_size[gid][0])
+        if names.track is not None:
+            self.track = names.track
+        else:
+            d = mujoco.MjData(model)
+            mujoco.mj_kinematics(model, d)
+            self.track = float(np.linalg.norm(d.xpos[self.body_l] - d.xpos[self.body_r]))
+        al, ar = model.actuator(names.left_actuator), model.actuator(names.right_actuator)
+        self.act_l, self.act_r = int(al.id), int(ar.id)
+        self.kv = float(al.gainprm[0])
+        self.w_max = float(al.ctrlrange[1]) if model.actuator_ctrllimited[self.act_l] else math.inf
+        self.torque_limit = float(al.forcerange[1]) if model.actuator_forcelimited[self.act_l] else math.inf
+        self.dof_l = int(jl.dofadr[0])
+        self.dof_r = int(jr.dofadr[0])
+        self.qadr_l = int(jl.qposadr[0])
+        self.qadr_r = int(jr.qposadr[0])
+
+
+def yaw_of(q) -> float:
+    """Heading from a unit quaternion (w, x, y, z), in (-pi, pi]."""
+    w, x, y, z = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class MujocoPlant(Plant):
+    """The physics plant. See the module docstring for what happens in a control step.
+
+    Args:
+        cfg: the ``mujoco:`` settings; initial: (x, y, theta) of the axle midpoint / chassis
+        origin; disturbance: D0, D1 (applied through ``cfg.disturbance_mapping``); dt: control
+        interval [s]; n_steps; theta_margin, state_limit: failure thresholds as for the ideal plant.
+    """
+
+    name = "mujoco"
+
+    def __init__(
+        self,
+        cfg: MujocoSpec,
+        initial,
+        disturbance: Disturbance,
+        dt: float,
+        n_steps: int,
+        theta_margin: float = 1e-3,
+        state_limit: float = 1e6,
+        model: mujoco.MjModel | None = None,
+    ):
+        self.cfg = cfg
+        self.model = model if model is not None else build_model(cfg)
+        self.data = mujoco.MjData(self.model)
+        self.dt = float(dt)
+        self.n_steps = int(n_steps)
+        self.n_sub = steps_per_control(self.model, dt)
+        self.initial = tuple(float(v) for v in initial)
+        self.theta_max = math.pi / 2 - theta_margin
+        self.state_limit = state_limit
+        self.geo = RobotGeometry(self.model, cfg)
+        self.drive = DiffDrive(self.geo.radius, self.geo.track, self.geo.w_max, cfg.saturation)
+        names = cfg.robot
+        self.chassis = int(self.model.body(names.chassis).id)
+        root = self.model.joint(names.root_joint)
+        if root.type[0] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ConfigError("mujoco.robot.root_joint", "the name of a free joint", names.root_joint)
+        self.root_q = int(root.qposadr[0])
+        self.root_v = int(root.dofadr[0])
+        self._wrench = self._disturbance_wrench(disturbance)
+        self.reset()
+
+    # --- disturbance -------------------------------------------------------------------------
+    def _disturbance_wrench(self, disturbance: Disturbance):
+        """Per control step: D0, D1, their rates, and the raw forces, at the hold midpoints."""
+        k = np.arange(self.n_steps, dtype=float)
+        t_mid = (k + 0.5) * self.dt
+        d0, d1 = disturbance(t_mid)
+        h = 1e-6
+        d0p, d1p = disturbance(t_mid + h)
+        d0m, d1m = disturbance(np.maximum(t_mid - h, 0.0))
+        rate0 = (d0p - d0m) / (t_mid + h - np.maximum(t_mid - h, 0.0))
+        rate1 = (d1p - d1m) / (t_mid + h - np.maximum(t_mid - h, 0.0))
+        self.D_at = disturbance(k * self.dt)
+        m = self.model
+        mass = float(m.body_subtreemass[self.chassis])
+        R, L, kv = self.geo.radius, self.geo.track, self.geo.kv
+        I_w = float(m.dof_armature[self.geo.dof_l] + _spin_inertia(m, self.geo.body_l))
+        self.m_eff = mass + 2.0 * I_w / R**2
+        self.I_eff = _yaw_inertia(m, self.chassis) + 2.0 * I_w * (L / 2) ** 2 / R**2
+        self.b_v = 2.0 * kv / R**2
+        self.b_w = kv * L**2 / (2.0 * R**2)
+        use_d = self.cfg.disturbance_mapping == "servo_inverse" and (np.any(d0) or np.any(d1))
+        comps = ("fx", "fy", "fz", "tx", "ty", "tz")
+        self._forces = [(f, tuple(_signal(getattr(f, c), t_mid) for c in comps)) for f in self.cfg.forces]
+        self._use_d = bool(use_d)
+        return (d0, d1, rate0, rate1)
+
+    def _apply_wrench(self, k: int, theta: float):
+        xfrc = self.data.xfrc_applied
+        xfrc[:] = 0.0
+        if self._use_d:
+            d0, d1, r0, r1 = (a[k] for a in self._wrench)
+            c, s = math.cos(theta), math.sin(theta)
+            v_d, v_d_rate = d0 / c, r0 / c  # theta held over the step
+            w_d, w_d_rate = d1 * c * c, r1 * c * c
+            F = self.m_eff * v_d_rate + self.b_v * v_d
+            tau = self.I_eff * w_d_rate + self.b_w * w_d
+            xfrc[self.chassis, 0] += F * c
+            xfrc[self.chassis, 1] += F * s
+            xfrc[self.chassis, 5] += tau
+        for f, comps in self._forces:
+            self._apply_force(f, [v[k] for v in comps])
+
+    def _apply_force(self, f: Force, comp):
+        m, d = self.model, self.data
+        bid = self.chassis if not f.body else int(m.body(f.body).id)
+        force = np.array(comp[:3])
+        torque = np.array(comp[3:])
+        R = d.xmat[bid].reshape(3, 3)
+        if f.frame == "body":
+            force = R @ force
+            torque = R @ torque
+        point = d.xpos[bid] + R @ np.asarray(f.point)
+        torque = torque + np.cross(point - d.xipos[bid], force)  # moment about the COM
+        d.xfrc_applied[bid, :3] += force
+        d.xfrc_applied[bid, 3:] += torque
+
+    # --- state -------------------------------------------------------------------------------
+    def reset(self):
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        qa = self.root_q
+        # settle on the wheels at the origin, then place at the initial pose (yaw about z only)
+        n_settle = int(round(self.cfg.settle_time / m.opt.timestep))
+        if n_settle:
+            mujoco.mj_step(m, d, nstep=n_settle)
+        x, y, th = self.initial
+        d.qpos[qa] = x
+        d.qpos[qa + 1] = y
+        d.qpos[qa + 3 : qa + 7] = [math.cos(th / 2), 0.0, 0.0, math.sin(th / 2)]
+        d.qvel[:] = 0.0
+        d.time = 0.0
+        if m.na:
+            d.act[:] = 0.0
+        mujoco.mj_forward(m, d)
+        self._rng = np.random.default_rng(self.cfg.noise.seed)
+        self._odo = [x, y, th]
+        self._enc = (float(d.qpos[self.geo.qadr_l]), float(d.qpos[self.geo.qadr_r]))
+        self._rows: list[tuple] = []
+        self._pose = (x, y, th)
+        self._theta_fb = th
+        self._z = self._feedback()
+        return self._z
+
+    def true_pose(self) -> tuple[float, float, float]:
+        q = self.data.qpos
+        a = self.root_q
+        return float(q[a]), float(q[a + 1]), yaw_of(q[a + 3 : a + 7])
+
+    def _feedback(self):
+        """Chained state from the chosen source (ground truth or odometry), plus noise."""
+        if self.cfg.feedback == "odometry":
+            x, y, th = self._odo
+        else:
+            x, y, th = self.true_pose()
+        nz = self.cfg.noise
+        if nz.position_std > 0 or nz.heading_std > 0:
+            e = self._rng.standard_normal(3)
+            x += nz.position_std * e[0]
+            y += nz.position_std * e[1]
+            th += nz.heading_std * e[2]
+        self._theta_fb = th
+        if not abs(th) <= self.theta_max:
+            raise RunFailure(
+                f"tan(theta) singularity: |theta| > pi/2 - theta_margin = {self.theta_max:.6g} rad (feedback heading)",
+                self._state_dict(),
+            )
+        return (x, y, math.tan(th))
+
+    def _update_odometry(self):
+        d = self.data
+        ql, qr = float(d.qpos[self.geo.qadr_l]), float(d.qpos[self.geo.qadr_r])
+        dl, dr = ql - self._enc[0], qr - self._enc[1]
+        self._enc = (ql, qr)
+        R, L = self.geo.radius, self.geo.track
+        ds = 0.5 * R * (dl + dr)
+        dth = R * (dr - dl) / L
+        x, y, th = self._odo
+        mid = th + 0.5 * dth
+        self._odo = [x + ds * math.cos(mid), y + ds * math.sin(mid), _wrap(th + dth)]
+
+    def _measure(self):
+        """Body-frame velocities at the axle midpoint, wheel speeds, torques and slips."""
+        d = self.data
+        x, y, th = self.true_pose()
+        va = self.root_v
+        vw = d.qvel[va : va + 3]  # world-frame linear velocity of the chassis frame origin
+        wb = d.qvel[va + 3 : va + 6]  # body-frame angular velocity
+        Rm = d.xmat[self.chassis].reshape(3, 3)
+        # axle midpoint = between the wheel centres
+        p_mid = 0.5 * (d.xpos[self.geo.body_l] + d.xpos[self.geo.body_r])
+        w_world = Rm @ wb
+        v_mid = vw + np.cross(w_world, p_mid - d.xpos[self.chassis])
+        v_body = Rm.T @ v_mid
+        v, lat, omega = float(v_body[0]), float(v_body[1]), float(w_world[2])
+        wl, wr = float(d.qvel[self.geo.dof_l]), float(d.qvel[self.geo.dof_r])
+        R, h = self.geo.radius, 0.5 * self.geo.track
+        slip_l = R * wl - (v - omega * h)
+        slip_r = R * wr - (v + omega * h)
+        tl, tr = float(d.actuator_force[self.geo.act_l]), float(d.actuator_force[self.geo.act_r])
+        return x, y, th, v, omega, wl, wr, tl, tr, lat, slip_l, slip_r
+
+    def _state_dict(self) -> dict[str, float]:
+        x, y, th = self.true_pose()
+        return {"x": x, "y": y, "theta": th, "theta_feedback": self._theta_fb, "t": float(self.data.time)}
+
+    def step(self, k, u0, u1):
+        d, geo = self.data, self.geo
+        v_cmd, om_cmd = self.drive.chained_to_body(u0, u1, self._theta_fb)
+        wl_c, wr_c, sat = self.drive.wheel_commands(v_cmd, om_cmd)
+        d.ctrl[geo.act_l] = wl_c
+        d.ctrl[geo.act_r] = wr_c
+        meas = self._measure()
+        self._apply_wrench(k, meas[2])
+        self._rows.append((*meas, v_cmd, om_cmd, wl_c, wr_c, float(sat)))
+        mujoco.mj_step(self.model, d, nstep=self.n_sub)
+        self._check()
+        if self.cfg.feedback == "odometry":
+            self._update_odometry()
+        self._z = self._feedback()
+        return self._z
+
+    def _check(self):
+        d = self.data
+        for i, w in enumerate(d.warning):
+            if w.number:
+                name = _WARNINGS[i] if i < len(_WARNINGS) else str(i)
+                raise RunFailure(f"MuJoCo warning {name} (unstable simulation)", self._state_dict())
+        q = d.qpos
+        a = self.root_q
+        if not np.all(np.isfinite(q)) or not np.all(np.isfinite(d.qvel)):
+            raise RunFailure("non-finite MuJoCo state (NaN or inf)", self._state_dict())
+        if d.xmat[self.chassis][8] < 0.5:  # body z axis more than 60 degrees from vertical
+            raise RunFailure("robot flipped (chassis tilted more than 60 degrees)", self._state_dict())
+        if abs(q[a]) > self.state_limit or abs(q[a + 1]) > self.state_limit:
+            raise RunFailure(f"state blow-up: |x| or |y| > state_limit = {self.state_limit:g} m", self._state_dict())
+
+    COLUMNS = (
+        "x", "y", "theta", "v", "omega", "wheel_vel_l", "wheel_vel_r", "torque_l", "torque_r",
+        "slip_lateral", "slip_long_l", "slip_long_r", "v_cmd", "omega_cmd", "wheel_cmd_l", "wheel_cmd_r", "saturated",
+    )  # fmt: skip
+
+    def columns(self, z, n_rows):
+        data = np.array(self._rows[:n_rows], dtype=float).reshape(-1, len(self.COLUMNS))
+        cols = {name: data[:, i] for i, name in enumerate(self.COLUMNS)}
+        cols["theta"] = np.unwrap(cols["theta"]) if n_rows else cols["theta"]
+        cols["D0"] = self.D_at[0][:n_rows]
+        cols["D1"] = self.D_at[1][:n_rows]
+        return cols
+
+    def final_pose(self) -> dict[str, float]:
+        x, y, th = self.true_pose()
+        return {"x": x, "y": y, "theta": th}
+
+
+def _signal(terms, t):
+    out = np.zeros_like(t)
+    for term in terms:
+        out = out + term(t)
+    return out
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _spin_inertia(m: mujoco.MjModel, body: int) -> float:
+    """Inertia of a wheel body about its spin axis (the largest principal moment of a wheel)."""
+    return float(np.max(m.body_inertia[body]))
+
+
+def _yaw_inertia(m: mujoco.MjModel, root: int) -> float:
+    """Yaw inertia of the subtree of ``root`` about the vertical through the root's origin
+    (at the reference configuration; principal axes assumed aligned with the body frames)."""
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    origin = d.xpos[root]
+    total = 0.0
+    for b in range(m.nbody):
+        # is b in the subtree of root?
+        p = b
+        while p != root and p != 0:
+            p = int(m.body_parentid[p])
+        if p != root:
+            continue
+        R = d.ximat[b].reshape(3, 3)
+        Iw = R @ np.diag(m.body_inertia[b]) @ R.T
+        r = d.xipos[b] - origin
+        total += Iw[2, 2] + m.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
+    return float(total)

@@ -1,0 +1,214 @@
+"""The MuJoCo plant: model, servos, contact, slip, odometry, overrides, failures, CLI."""
+
+import json
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from ftctrl import cli, runner, scenario
+from ftctrl.config import ConfigError
+from ftctrl.controllers.base import Controller
+from ftctrl.disturbances import PRESETS, Constant, Disturbance, Sin
+from ftctrl.loop import simulate
+from ftctrl.plants.ideal import IdealPlant
+from ftctrl.plants.physics import MujocoPlant, build_model
+from ftctrl.plants.physics_config import Force, MujocoSpec, RobotNames
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = sorted(ROOT.glob("models/**/scene.xml"))
+TINY = ROOT / "tests" / "data" / "tiny_bot" / "scene.xml"
+DT = 1e-3
+
+
+class Hold(Controller):
+    """Constant chained inputs (test helper)."""
+
+    name = "hold_test"
+    Gains = dict
+    presets = {"paper": {}}
+
+    def __init__(self, u0, u1):
+        self.gains = {}
+        self.u = (u0, u1)
+
+    def law(self, t, z0, z1, z2, memory, dt, ops):
+        return self.u[0], self.u[1], memory, ()
+
+
+def physics(n, cfg=None, ic=(0.0, 0.0, 0.0), u=(0.3, 0.2), dist=None):
+    plant = MujocoPlant(cfg or MujocoSpec(), ic, dist or PRESETS["none"], DT, n)
+    return simulate(Hold(*u), plant, n), plant
+
+
+@pytest.mark.parametrize("path", SCENES, ids=[p.parent.name for p in SCENES])
+def test_every_bundled_scene_compiles_steps_without_warning_and_has_named_parts(path):
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    d.ctrl[:] = 5.0
+    mujoco.mj_step(m, d, nstep=2000)
+    assert all(w.number == 0 for w in d.warning)
+    for kind, name in [("body", "base"), ("joint", "root"), ("joint", "left_wheel"), ("joint", "right_wheel"),
+                       ("actuator", "left_motor"), ("actuator", "right_motor"), ("site", "base"),
+                       ("sensor", "base_pos"), ("sensor", "left_torque"), ("geom", "caster")]:  # fmt: skip
+        assert mujoco.mj_name2id(m, getattr(mujoco.mjtObj, f"mjOBJ_{kind.upper()}"), name) >= 0, (kind, name)
+    for i in range(m.ngeom):  # every geom named in the robot file
+        if m.geom_bodyid[i] != 0:
+            assert m.geom(i).name
+
+
+def test_low_speed_high_friction_tracks_commands_and_the_ideal_path():
+    n = 4000
+    tr, _ = physics(n, u=(0.3, 0.2))
+    ideal = simulate(Hold(0.3, 0.2), IdealPlant("unicycle", (0.0, 0.0, 0.0), PRESETS["none"], DT, n), n)
+    c = tr.columns
+    after = slice(500, None)  # after the 0.5 s start-up transient of the servos
+    assert np.max(np.abs(c["v"][after] - c["v_cmd"][after])) < 0.01  # m/s
+    assert np.max(np.abs(c["omega"][after] - c["omega_cmd"][after])) < 0.01  # rad/s
+    dev = np.hypot(ideal.columns["x"] - c["x"], ideal.columns["y"] - c["y"])
+    assert np.max(dev) < 0.05  # m, over 4 s and 1.2 m of arc
+    assert np.max(np.abs(c["slip_lateral"])) < 0.002  # m/s: rolls without sliding
+    assert tr.ok
+
+
+def test_strong_lateral_push_slips_weak_does_not():
+    # wheel-floor traction ~ mu * wheel load = 1.0 * 206 N; the caster has none
+    weak, _ = physics(2000, MujocoSpec(forces=(Force(frame="body", fy=(Constant(50.0),)),)), u=(0.0, 0.0))
+    strong, _ = physics(2000, MujocoSpec(forces=(Force(frame="body", fy=(Constant(400.0),)),)), u=(0.0, 0.0))
+    assert np.max(np.abs(weak.columns["slip_lateral"])) < 0.005 and abs(weak.final["y"]) < 0.005
+    assert np.max(np.abs(strong.columns["slip_lateral"])) > 1.0 and strong.final["y"] > 0.3
+
+
+def test_odometry_drifts_under_slip_and_not_without():
+    def gap(tr):
+        c = tr.columns
+        return np.max(np.hypot(c["x"] - c["z0"], c["y"] - c["z1"]))
+
+    clean, _ = physics(3000, MujocoSpec(feedback="odometry"))
+    slipped, _ = physics(3000, MujocoSpec(feedback="odometry", forces=(Force(frame="body", fy=(Constant(300.0),)),)))
+    truth, _ = physics(3000, MujocoSpec(feedback="ground_truth"))
+    assert gap(clean) < 0.01  # m: encoder odometry is good while the wheels roll
+    assert gap(slipped) > 0.5
+    assert gap(truth) == 0.0  # ground truth feedback is the free joint itself
+
+
+def test_same_scenario_twice_is_identical():
+    scn = scenario.load(ROOT / "scenarios" / "physics_side_push.yaml", ["duration=3.0"])
+    a, b = runner.run(scn)[1], runner.run(scn)[1]
+    for k in a.trajectory.columns:
+        np.testing.assert_array_equal(a.trajectory.columns[k], b.trajectory.columns[k], err_msg=k)
+
+
+def test_yaml_overrides_reach_the_compiled_model():
+    cfg = MujocoSpec(
+        timestep=5e-4, integrator="implicitfast", cone="pyramidal", impratio=2.0, noslip_iterations=4, friction=0.25,
+        payload_mass=12.0, servo_kv=3.0, torque_limit=4.0, wheel_speed_limit=15.0, motor_lag=0.03,
+    )  # fmt: skip
+    m = build_model(cfg)
+    base = build_model(MujocoSpec())
+    assert m.opt.timestep == 5e-4 and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL and m.opt.impratio == 2.0 and m.opt.noslip_iterations == 4
+    for w in ("left_wheel", "right_wheel"):
+        assert m.geom(w).friction[0] == 0.25
+    chassis = m.body("base").id
+    assert m.body_subtreemass[chassis] == pytest.approx(base.body_subtreemass[chassis] + 12.0)
+    for a in ("left_motor", "right_motor"):
+        act = m.actuator(a)
+        assert act.gainprm[0] == 3.0 and act.biasprm[2] == -3.0
+        assert list(act.forcerange) == [-4.0, 4.0] and list(act.ctrlrange) == [-15.0, 15.0]
+        assert act.dyntype[0] == mujoco.mjtDyn.mjDYN_FILTEREXACT and act.dynprm[0] == 0.03
+    # and from YAML through the scenario loader
+    scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml", ["mujoco.payload_mass=7.5"])
+    plant = runner.make_mujoco_plant(scn)
+    assert plant.model.geom("left_wheel").friction[0] == 0.3
+    assert plant.model.body_subtreemass[chassis] == pytest.approx(base.body_subtreemass[chassis] + 7.5)
+
+
+def test_servo_inverse_mapping_reproduces_small_velocity_disturbance():
+    # D0 = 0.02 sin(t): the body speed deviates by v_d = D0 / cos(theta) (theta ~ 0 here)
+    dist = Disturbance((Sin(0.02, 1.0),), ())
+    tr, plant = physics(6000, u=(0.5, 0.0), dist=dist)
+    c = tr.columns
+    k = slice(1000, None)
+    dev = c["v"][k] - c["v_cmd"][k]
+    v_d = c["D0"][k] / np.cos(c["theta"][k])
+    assert np.corrcoef(dev, v_d)[0, 1] > 0.99
+    assert np.sqrt(np.mean(dev**2)) / np.sqrt(np.mean(v_d**2)) == pytest.approx(1.0, abs=0.1)
+    assert plant.b_v == pytest.approx(2 * 5.0 / 0.08**2)
+
+
+def test_control_dt_must_be_a_whole_multiple_of_the_timestep(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text((ROOT / "scenarios" / "physics_side_push.yaml").read_text())
+    code = cli.main(["run", str(path), "--set", "mujoco.timestep=0.0007", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and "control_dt: expected a whole multiple of the physics timestep" in err and str(path) in err
+    assert not (tmp_path / "o").exists()
+    code = cli.main(["validate", str(path), "--set", "mujoco.robot.left_joint=nope"])
+    err = capsys.readouterr().err
+    assert code == 2 and "mujoco.robot.left_joint" in err and "nope" in err
+    assert cli.main(["validate", str(path), "--set", "mujoco.model=missing.xml"]) == 2
+    assert "mujoco.model" in capsys.readouterr().err
+
+
+def test_unstable_physics_is_a_failed_run_not_a_crash():
+    # explicit Euler with a very stiff servo at a long timestep diverges
+    cfg = MujocoSpec(integrator="euler", servo_kv=500.0, torque_limit=1e6, timestep=0.005)
+    plant = MujocoPlant(cfg, (0.0, 0.0, 0.0), PRESETS["none"], 0.005, 400)
+    tr = simulate(Hold(0.5, 0.5), plant, 400)
+    assert not tr.ok
+    assert any(s in tr.failure.reason for s in ("MuJoCo warning", "non-finite", "flipped", "blow-up", "singularity"))
+    assert tr.failure.t > 0 and "x" in tr.failure.state
+
+
+def test_both_plants_write_comparison_and_physics_columns(tmp_path):
+    out = tmp_path / "o"
+    code = cli.main(["run", "physics_side_push", "--set", "duration=3.0", "--out", str(out)])
+    assert code in (0, 1)
+    s = json.loads((out / "summary.json").read_text())
+    assert [r["plant"] for r in s["runs"]] == ["ideal", "mujoco"]
+    cmp = s["comparison"]
+    assert {"max_position_deviation", "max_heading_deviation", "settling_time_difference"} <= set(cmp)
+    assert cmp["max_position_deviation"] > 0
+    m = s["runs"][1]["metrics"]
+    assert {"peak_torque", "time_in_saturation", "peak_slip_lateral", "rms_slip_lateral"} <= set(m)
+    assert m["peak_slip_lateral"] > 0.3  # the 300 N push at t = 2 s slides the robot
+    cols = set(pq.read_table(out / "mujoco" / "timeseries.parquet").column_names)
+    need = "t x y theta z0 z1 z2 u0 u1 D0 D1 v omega wheel_cmd_l wheel_cmd_r wheel_vel_l wheel_vel_r torque_l torque_r"
+    need += " slip_lateral slip_long_l slip_long_r"
+    assert set(need.split()) <= cols
+    assert (out / "ideal" / "timeseries.parquet").exists()
+
+
+def test_bring_your_own_robot(tmp_path):
+    names = RobotNames(chassis="chassis_link", root_joint="world_float", left_joint="wheel_L", right_joint="wheel_R",
+                       left_actuator="drive_L", right_actuator="drive_R")  # fmt: skip
+    cfg = MujocoSpec(model=str(TINY), robot=names)
+    plant = MujocoPlant(cfg, (0.0, 0.0, 0.0), PRESETS["none"], DT, 3000)
+    assert plant.geo.radius == pytest.approx(0.05) and plant.geo.track == pytest.approx(0.2)
+    assert plant.n_sub == 2  # 1 ms control over 0.5 ms physics
+    tr = simulate(Hold(0.2, 0.0), plant, 3000)
+    assert tr.ok and tr.final["x"] == pytest.approx(0.2 * 3.0, abs=0.05)
+    # and through a scenario file
+    path = tmp_path / "byo.yaml"
+    path.write_text(
+        "name: byo\nplant: mujoco\nduration: 1.0\ncontrol_dt: 1.0e-3\n"
+        "initial: {x: 0.5, y: 0.2, theta: 0.1}\ncontroller: {name: anftsmc, preset: physics}\n"
+        f"mujoco:\n  model: {TINY}\n  robot: {{chassis: chassis_link, root_joint: world_float, left_joint: wheel_L,"
+        " right_joint: wheel_R, left_actuator: drive_L, right_actuator: drive_R}\n"
+    )
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "o")]) in (0, 1)
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["runs"][0]["plant"] == "mujoco"
+    with pytest.raises(ConfigError, match="mujoco.robot.chassis"):
+        build_model(MujocoSpec(model=str(TINY)))  # default names are not in this model
+
+
+def test_flipped_robot_is_detected():
+    # a huge upward torque about the body x axis rolls the robot over
+    cfg = MujocoSpec(forces=(Force(frame="body", point=(0.0, 0.0, 0.0), tx=(Constant(400.0),)),))
+    tr, _ = physics(2000, cfg, u=(0.0, 0.0))
+    assert not tr.ok and "flipped" in tr.failure.reason
+    assert math.isfinite(tr.failure.t)
