@@ -54,11 +54,13 @@ class DiffDrive:
 
     def wheel_commands(self, v: float, omega: float) -> tuple[float, float, bool]:
         """Saturated ``(w_l, w_r, saturated)`` for the requested ``(v, omega)``."""
-        w_l, w_r = self.body_to_wheels(v, omega)
+        h = 0.5 * self.track * omega
+        w_l = (v - h) / self.radius
+        w_r = (v + h) / self.radius
         wm = self.w_max
-        peak = max(abs(w_l), abs(w_r))
-        if not peak > wm:
+        if -wm <= w_l <= wm and -wm <= w_r <= wm:
             return w_l, w_r, False
+        peak = max(abs(w_l), abs(w_r))
         if self.saturation == "scale":
             k = wm / peak
             return w_l * k, w_r * k, True

@@ -13,6 +13,10 @@ Only this module imports ``mujoco``. It reads the robot by name (``mujoco.robot`
 4. checks for numerical failure (MuJoCo warnings, non-finite state, a flipped robot, the
    tan(theta) singularity) and returns the chained state from the chosen feedback source.
 
+Measurements come from sensors the plant adds through ``MjSpec`` (a velocimeter and gyro at the
+axle midpoint, wheel joint velocities, actuator forces), read as one ``sensordata`` slice; the
+pose is the chassis free joint, read by name.
+
 The ``servo_inverse`` mapping (rationale and measurements in models/warehouse_amr/README.md):
 in the unicycle reading D0, D1 perturb the body velocities by ``v_d = D0 / cos(theta)`` and
 ``w_d = D1 cos^2(theta)``. Against velocity servos of gain kv the linearised body dynamics are
@@ -130,9 +134,42 @@ def build_model(cfg: MujocoSpec) -> mujoco.MjModel:
             act.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
             act.dynprm[0] = cfg.motor_lag
     try:
-        return spec.compile()
+        first = spec.compile()
     except Exception as err:
         raise ConfigError("mujoco", f"a model that compiles ({_first_line(err)})") from None
+    _add_sensors(spec, first, names)
+    return spec.compile()
+
+
+# The plant's own sensors, appended in this order (one contiguous block of sensordata):
+# velocimeter (3) and gyro (3) at the axle midpoint, wheel jointpos (2), jointvel (2), actuatorfrc (2).
+SENSORS = ("ftctrl_axle_vel", "ftctrl_axle_gyro", "ftctrl_pos_l", "ftctrl_pos_r", "ftctrl_vel_l", "ftctrl_vel_r",
+           "ftctrl_torque_l", "ftctrl_torque_r")  # fmt: skip
+N_SENSORDATA = 12
+
+
+def _add_sensors(spec: mujoco.MjSpec, compiled: mujoco.MjModel, names) -> None:
+    """Add a site at the axle midpoint (between the wheel joints, in the chassis frame) and the
+    sensors the plant reads every step, so one ``sensordata`` slice gives them all."""
+    d = mujoco.MjData(compiled)
+    mujoco.mj_kinematics(compiled, d)
+    cid = compiled.body(names.chassis).id
+    mid_world = 0.5 * (d.xanchor[compiled.joint(names.left_joint).id] + d.xanchor[compiled.joint(names.right_joint).id])
+    Rm = d.xmat[cid].reshape(3, 3)
+    mid = Rm.T @ (mid_world - d.xpos[cid])
+    spec.body(names.chassis).add_site(name="ftctrl_axle", pos=mid.tolist(), size=[0.005, 0.005, 0.005], group=5)
+    S, O = mujoco.mjtSensor, mujoco.mjtObj
+    for name, kind, objtype, obj in (
+        ("ftctrl_axle_vel", S.mjSENS_VELOCIMETER, O.mjOBJ_SITE, "ftctrl_axle"),
+        ("ftctrl_axle_gyro", S.mjSENS_GYRO, O.mjOBJ_SITE, "ftctrl_axle"),
+        ("ftctrl_pos_l", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, names.left_joint),
+        ("ftctrl_pos_r", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, names.right_joint),
+        ("ftctrl_vel_l", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, names.left_joint),
+        ("ftctrl_vel_r", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, names.right_joint),
+        ("ftctrl_torque_l", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, names.left_actuator),
+        ("ftctrl_torque_r", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, names.right_actuator),
+    ):
+        spec.add_sensor(name=name, type=kind, objtype=objtype, objname=obj)
 
 
 def _first_line(err: Exception) -> str:
@@ -179,12 +216,6 @@ class RobotGeometry:
         self.qadr_r = int(jr.qposadr[0])
 
 
-def yaw_of(q) -> float:
-    """Heading from a unit quaternion (w, x, y, z), in (-pi, pi]."""
-    w, x, y, z = q
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 class MujocoPlant(Plant):
     """The physics plant. See the module docstring for what happens in a control step.
 
@@ -225,6 +256,13 @@ class MujocoPlant(Plant):
             raise ConfigError("mujoco.robot.root_joint", "the name of a free joint", names.root_joint)
         self.root_q = int(root.qposadr[0])
         self.root_v = int(root.dofadr[0])
+        d = self.data
+        off = int(self.model.sensor(SENSORS[0]).adr[0])
+        self._sens = d.sensordata[off : off + N_SENSORDATA]  # live views, fetched once
+        self._root = d.qpos[self.root_q : self.root_q + 7]
+        self._warn = d.warning.number
+        self._ctrl = d.ctrl
+        self._xrow = d.xfrc_applied[self.chassis]
         self._wrench = self._disturbance_wrench(disturbance)
         self.reset()
 
@@ -255,20 +293,20 @@ class MujocoPlant(Plant):
         return (d0, d1, rate0, rate1)
 
     def _apply_wrench(self, k: int, theta: float):
-        xfrc = self.data.xfrc_applied
-        xfrc[:] = 0.0
+        """Overwrite the chassis (and pushed bodies') ``xfrc_applied`` for control step k."""
+        d0, d1, r0, r1 = self._wrench
         if self._use_d:
-            d0, d1, r0, r1 = (a[k] for a in self._wrench)
             c, s = math.cos(theta), math.sin(theta)
-            v_d, v_d_rate = d0 / c, r0 / c  # theta held over the step
-            w_d, w_d_rate = d1 * c * c, r1 * c * c
+            v_d, v_d_rate = d0[k] / c, r0[k] / c  # theta held over the step
+            w_d, w_d_rate = d1[k] * c * c, r1[k] * c * c
             F = self.m_eff * v_d_rate + self.b_v * v_d
             tau = self.I_eff * w_d_rate + self.b_w * w_d
-            xfrc[self.chassis, 0] += F * c
-            xfrc[self.chassis, 1] += F * s
-            xfrc[self.chassis, 5] += tau
-        for f, comps in self._forces:
-            self._apply_force(f, [v[k] for v in comps])
+            self._xrow[:] = (F * c, F * s, 0.0, 0.0, 0.0, tau)
+        if self._forces:
+            if not self._use_d:
+                self.data.xfrc_applied[:] = 0.0
+            for f, comps in self._forces:
+                self._apply_force(f, [v[k] for v in comps])
 
     def _apply_force(self, f: Force, comp):
         m, d = self.model, self.data
@@ -312,9 +350,9 @@ class MujocoPlant(Plant):
         return self._z
 
     def true_pose(self) -> tuple[float, float, float]:
-        q = self.data.qpos
-        a = self.root_q
-        return float(q[a]), float(q[a + 1]), yaw_of(q[a + 3 : a + 7])
+        """The free joint, read by name: (x, y) of the chassis frame, heading from its quaternion."""
+        x, y, _, w, qx, qy, qz = self._root.tolist()
+        return x, y, math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
     def _feedback(self):
         """Chained state from the chosen source (ground truth or odometry), plus noise."""
@@ -336,9 +374,8 @@ class MujocoPlant(Plant):
             )
         return (x, y, math.tan(th))
 
-    def _update_odometry(self):
-        d = self.data
-        ql, qr = float(d.qpos[self.geo.qadr_l]), float(d.qpos[self.geo.qadr_r])
+    def _update_odometry(self, ql: float, qr: float):
+        """Dead reckoning from the wheel encoder increments over the control step."""
         dl, dr = ql - self._enc[0], qr - self._enc[1]
         self._enc = (ql, qr)
         R, L = self.geo.radius, self.geo.track
@@ -348,61 +385,46 @@ class MujocoPlant(Plant):
         mid = th + 0.5 * dth
         self._odo = [x + ds * math.cos(mid), y + ds * math.sin(mid), _wrap(th + dth)]
 
-    def _measure(self):
-        """Body-frame velocities at the axle midpoint, wheel speeds, torques and slips."""
-        d = self.data
-        x, y, th = self.true_pose()
-        va = self.root_v
-        vw = d.qvel[va : va + 3]  # world-frame linear velocity of the chassis frame origin
-        wb = d.qvel[va + 3 : va + 6]  # body-frame angular velocity
-        Rm = d.xmat[self.chassis].reshape(3, 3)
-        # axle midpoint = between the wheel centres
-        p_mid = 0.5 * (d.xpos[self.geo.body_l] + d.xpos[self.geo.body_r])
-        w_world = Rm @ wb
-        v_mid = vw + np.cross(w_world, p_mid - d.xpos[self.chassis])
-        v_body = Rm.T @ v_mid
-        v, lat, omega = float(v_body[0]), float(v_body[1]), float(w_world[2])
-        wl, wr = float(d.qvel[self.geo.dof_l]), float(d.qvel[self.geo.dof_r])
-        R, h = self.geo.radius, 0.5 * self.geo.track
-        slip_l = R * wl - (v - omega * h)
-        slip_r = R * wr - (v + omega * h)
-        tl, tr = float(d.actuator_force[self.geo.act_l]), float(d.actuator_force[self.geo.act_r])
-        return x, y, th, v, omega, wl, wr, tl, tr, lat, slip_l, slip_r
-
     def _state_dict(self) -> dict[str, float]:
         x, y, th = self.true_pose()
         return {"x": x, "y": y, "theta": th, "theta_feedback": self._theta_fb, "t": float(self.data.time)}
 
     def step(self, k, u0, u1):
-        d, geo = self.data, self.geo
-        v_cmd, om_cmd = self.drive.chained_to_body(u0, u1, self._theta_fb)
+        geo = self.geo
+        v_cmd, om_cmd = self.drive.chained_to_body(u0, u1, self._theta_fb)  # (8) inverted
         wl_c, wr_c, sat = self.drive.wheel_commands(v_cmd, om_cmd)
-        d.ctrl[geo.act_l] = wl_c
-        d.ctrl[geo.act_r] = wr_c
-        meas = self._measure()
-        self._apply_wrench(k, meas[2])
-        self._rows.append((*meas, v_cmd, om_cmd, wl_c, wr_c, float(sat)))
-        mujoco.mj_step(self.model, d, nstep=self.n_sub)
-        self._check()
-        if self.cfg.feedback == "odometry":
-            self._update_odometry()
+        ctrl = self._ctrl
+        ctrl[geo.act_l] = wl_c
+        ctrl[geo.act_r] = wr_c
+        # measurements for the row at t_k: the pose from the free joint (after the last step);
+        # velocities, wheel speeds and torques from the ftctrl_* sensors, which MuJoCo evaluates
+        # at the start of the last physics step (at most one timestep old)
+        vx, vy, _, _, _, gz, _, _, wl, wr, tl, tr = self._sens.tolist()
+        x, y, th = self.true_pose()
+        h = 0.5 * geo.track
+        R = geo.radius
+        self._rows.append(
+            (x, y, th, vx, gz, wl, wr, tl, tr, vy, R * wl - (vx - gz * h), R * wr - (vx + gz * h),
+             v_cmd, om_cmd, wl_c, wr_c, 1.0 if sat else 0.0)
+        )  # fmt: skip
+        if self._use_d or self._forces:
+            self._apply_wrench(k, th)  # overwritten every control step, held over it
+        mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
+        if any(self._warn.tolist()):
+            i = int(np.flatnonzero(self._warn)[0])
+            raise RunFailure(f"MuJoCo warning {_WARNINGS[i]} (unstable simulation)", self._state_dict())
+        x, y, _, w, qx, qy, qz = self._root.tolist()
+        if not (abs(x) <= self.state_limit and abs(y) <= self.state_limit):
+            reason = "non-finite MuJoCo state (NaN or inf)" if not (math.isfinite(x) and math.isfinite(y)) else (
+                f"state blow-up: |x| or |y| > state_limit = {self.state_limit:g} m")  # fmt: skip
+            raise RunFailure(reason, self._state_dict())
+        if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.5:  # chassis z axis more than 60 degrees from vertical
+            raise RunFailure("robot flipped (chassis tilted more than 60 degrees)", self._state_dict())
+        if self.cfg.feedback == "odometry":  # encoders: the wheel angles after the step
+            q = self.data.qpos
+            self._update_odometry(float(q[self.geo.qadr_l]), float(q[self.geo.qadr_r]))
         self._z = self._feedback()
         return self._z
-
-    def _check(self):
-        d = self.data
-        for i, w in enumerate(d.warning):
-            if w.number:
-                name = _WARNINGS[i] if i < len(_WARNINGS) else str(i)
-                raise RunFailure(f"MuJoCo warning {name} (unstable simulation)", self._state_dict())
-        q = d.qpos
-        a = self.root_q
-        if not np.all(np.isfinite(q)) or not np.all(np.isfinite(d.qvel)):
-            raise RunFailure("non-finite MuJoCo state (NaN or inf)", self._state_dict())
-        if d.xmat[self.chassis][8] < 0.5:  # body z axis more than 60 degrees from vertical
-            raise RunFailure("robot flipped (chassis tilted more than 60 degrees)", self._state_dict())
-        if abs(q[a]) > self.state_limit or abs(q[a + 1]) > self.state_limit:
-            raise RunFailure(f"state blow-up: |x| or |y| > state_limit = {self.state_limit:g} m", self._state_dict())
 
     COLUMNS = (
         "x", "y", "theta", "v", "omega", "wheel_vel_l", "wheel_vel_r", "torque_l", "torque_r",

@@ -1,0 +1,176 @@
+"""Closed-loop physics speed against MuJoCo's own stepping speed, on the same machine in one run.
+
+Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
+
+- raw ``mj_step``: one Python call per step, and ``mj_step(nstep=12000)`` in one call;
+- the closed loop of ``ftctrl`` (controller + inverse map + force disturbance + recording +
+  feedback), ``runner.run_mujoco`` on a 12 s run at control_dt = 1 ms (one physics step per
+  control step), without and with the paper's disturbance (case 1) and with odometry feedback;
+- where the rest goes: a cProfile of one closed-loop run (top functions by own time).
+
+Writes benchmarks/results/physics_speed.json and the section of docs/physics_speed.md.
+Run: ``.venv/bin/python benchmarks/physics_speed.py [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import os
+import pstats
+import statistics
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import mujoco
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from ftctrl import runner, scenario  # noqa: E402
+from ftctrl.results import versions  # noqa: E402
+from ftctrl.tables import markdown_table, text_table  # noqa: E402
+
+SCENE = ROOT / "models" / "warehouse_amr" / "scene.xml"
+N = 12000
+
+
+def raw_per_call(reps):
+    m = mujoco.MjModel.from_xml_path(str(SCENE))
+    d = mujoco.MjData(m)
+    times = []
+    for _ in range(reps):
+        mujoco.mj_resetData(m, d)
+        d.ctrl[:] = [8.0, 10.0]
+        t0 = time.perf_counter()
+        for _ in range(N):
+            mujoco.mj_step(m, d)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def raw_nstep(reps):
+    m = mujoco.MjModel.from_xml_path(str(SCENE))
+    d = mujoco.MjData(m)
+    times = []
+    for _ in range(reps):
+        mujoco.mj_resetData(m, d)
+        d.ctrl[:] = [8.0, 10.0]
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=N)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def closed_loop(reps, overrides):
+    scn = scenario.load(ROOT / "scenarios" / "physics_case1_anftsmc.yaml", ["plant=mujoco", *overrides])
+    times, status = [], None
+    for _ in range(reps):
+        plant = runner.make_mujoco_plant(scn)  # model build and settling excluded
+        t0 = time.perf_counter()
+        run = runner.run_mujoco(scn, plant)
+        times.append(time.perf_counter() - t0)
+        status = run.status
+        n = run.trajectory.n_rows
+    return times, status, n, plant.n_sub
+
+
+def profile_top(overrides, k=12):
+    scn = scenario.load(ROOT / "scenarios" / "physics_case1_anftsmc.yaml", ["plant=mujoco", *overrides])
+    plant = runner.make_mujoco_plant(scn)
+    prof = cProfile.Profile()
+    prof.enable()
+    runner.run_mujoco(scn, plant)
+    prof.disable()
+    st = pstats.Stats(prof)
+    total = sum(v[2] for v in st.stats.values())
+    rows = []
+    for (fn, line, name), (_, nc, tt, _, _) in sorted(st.stats.items(), key=lambda kv: -kv[1][2])[:k]:
+        rows.append([f"{Path(fn).name}:{line} {name}", nc, round(tt, 4), f"{100 * tt / total:.1f} %"])
+    return rows, total
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    reps = 2 if args.quick else 5
+    t_start = time.perf_counter()
+    rows = []
+    raw = raw_per_call(reps)
+    raw_med = statistics.median(raw)
+    raw_best = min(raw)
+    rows.append(["raw mj_step, one call per step", "-", N, raw_best, raw_med, N / raw_best, 1.0])
+    rn = raw_nstep(reps)
+    rn_med = statistics.median(rn)
+    rows.append(["raw mj_step(nstep=12000)", "-", N, min(rn), rn_med, N / min(rn), raw_best / min(rn)])
+    variants = [
+        ("closed loop, case 1 (paper preset, servo_inverse forces)", []),
+        ("closed loop, no disturbance", ["disturbance.preset=none"]),
+        ("closed loop, odometry feedback", ["mujoco.feedback=odometry"]),
+        (
+            "closed loop, no disturbance, control_dt = 2 ms (2 physics steps per control step)",
+            ["disturbance.preset=none", "control_dt=2.0e-3"],
+        ),
+    ]
+    for label, over in variants:
+        times, status, n, n_sub = closed_loop(reps, over)
+        med = statistics.median(times)
+        phys_steps = n * n_sub
+        rows.append(
+            [label, status, phys_steps, min(times), med, phys_steps / min(times), (phys_steps / min(times)) / (N / raw_best)]
+        )
+    prof_rows, prof_total = profile_top([])
+    wall = time.perf_counter() - t_start
+    headers = [
+        "what",
+        "run status",
+        "physics steps",
+        "best [s]",
+        "median [s]",
+        "physics steps/s (median)",
+        "speed / raw per-call",
+    ]
+    print(text_table(headers, rows))
+    print()
+    print(f"cProfile of one closed-loop run (total own time {prof_total:.3f} s, profiler overhead included):")
+    print(text_table(["function", "calls", "own time [s]", "share"], prof_rows))
+    out = {
+        "command": "python benchmarks/physics_speed.py" + (" --quick" if args.quick else ""),
+        "timestamp": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "cpu_count": os.cpu_count(),
+        "versions": versions(),
+        "rows": [dict(zip(headers, r)) for r in rows],
+        "profile": [dict(zip(["function", "calls", "own time [s]", "share"], r)) for r in prof_rows],
+        "wall_s": wall,
+    }
+    res = ROOT / "benchmarks" / "results"
+    res.mkdir(parents=True, exist_ok=True)
+    (res / "physics_speed.json").write_text(json.dumps(out, indent=2) + "\n")
+    doc = [
+        "# Physics speed",
+        "",
+        "<!-- Generated by benchmarks/physics_speed.py: do not edit by hand, rerun the script. -->",
+        "",
+        f"Command: `{out['command']}` (from the repository root). Run at {out['timestamp']}, "
+        f"{os.cpu_count()} CPUs, mujoco {out['versions']['mujoco']}, total {wall:.1f} s.",
+        "",
+        "Scene: models/warehouse_amr/scene.xml, 1 ms timestep, 12 s (12,000 steps); closed loop at control_dt = 1 ms, "
+        "so one physics step per control step (the worst case for Python overhead). Model build and settling excluded.",
+        "",
+        markdown_table(headers, rows),
+        "",
+        "Where the closed loop's time goes (cProfile, own time, top functions):",
+        "",
+        markdown_table(["function", "calls", "own time [s]", "share"], prof_rows),
+        "",
+    ]
+    (ROOT / "docs" / "physics_speed.md").write_text("\n".join(doc))
+    print(f"\nwrote benchmarks/results/physics_speed.json and docs/physics_speed.md ({wall:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()
