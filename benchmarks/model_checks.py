@@ -23,6 +23,7 @@ unstable when MuJoCo raises a warning, the state becomes non-finite, or the chas
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -217,12 +218,18 @@ def fnum(x) -> str:
     return f"{x:.4g}"
 
 
+MD_TABLES: list[str] = []  # Markdown form of every table rendered by the current check (stored in the JSON)
+
+
 def table(title: str, headers: list[str], rows: list[list], markdown: bool) -> str:
+    """Render a table as plain text (or Markdown); the Markdown form is also kept in MD_TABLES."""
     cells = [[fnum(c) for c in r] for r in rows]
+    md = [f"**{title}**", "", "| " + " | ".join(h.replace("|", "\\|") for h in headers) + " |", "|" + "---|" * len(headers)]
+    md += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in cells]
+    md_text = "\n".join(md) + "\n"
+    MD_TABLES.append(md_text)
     if markdown:
-        out = [f"**{title}**", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-        out += ["| " + " | ".join(r) + " |" for r in cells]
-        return "\n".join(out) + "\n"
+        return md_text
     widths = [max(len(h), *(len(r[i]) for r in cells)) for i, h in enumerate(headers)]
     line = "  ".join(h.rjust(w) for h, w in zip(headers, widths))
     out = [title, "-" * len(line), line, "-" * len(line)]
@@ -248,6 +255,7 @@ RAMP_W, RAMP_T, RAMP_END = 15.0, 1.0, 2.0
 
 def ramp_run(m: mujoco.MjModel) -> dict:
     r = Robot(m)
+    sinkage = r.R - float(r.d.qpos[r.qa + 2])  # settled axle height below R: contact penetration
     n = int(round(RAMP_END / r.dt))
     slip, status, t_fail = [], "", None
     slip_hold = []
@@ -271,6 +279,7 @@ def ramp_run(m: mujoco.MjModel) -> dict:
     return {
         "status": status or "ok",
         "t_fail": t_fail,
+        "sinkage_m": sinkage,
         "slip_max": float(np.max(np.abs(slip))) if slip else float("nan"),
         "slip_rms": rms(slip),
         "slip_hold_mean": float(np.mean(slip_hold)) if slip_hold else float("nan"),
@@ -290,8 +299,10 @@ def check_integrator(md: bool) -> tuple[dict, str]:
     for row in rows:
         ok = row["status"] == "ok"
         row["pos_err_vs_ref_mm"] = 1e3 * math.hypot(row["dx"] - ref["dx"], row["dy"] - ref["dy"]) if ok else None
+    sink = ref["sinkage_m"]
     text = table(
-        "1. Integrator: wheel command ramp 0 -> 15 rad/s over 1 s, hold to 2 s; slip = R*w_mean - v_forward",
+        "1. Integrator: wheel command ramp 0 -> 15 rad/s over 1 s, hold to 2 s; slip = R*w_mean - v_forward; settled "
+        f"sinkage (R - axle height) {1e3 * sink:.3f} mm, w_hold*sinkage/2 = {1e3 * RAMP_W * sink / 2:.2f} mm/s",
         ["integrator", "dt [ms]", "max |slip| ramp [mm/s]", "RMS slip ramp [mm/s]", "mean slip hold [mm/s]",
          "x(2 s) [m]", "|pos - ref| at 2 s [mm]", "status"],
         [[r_["integrator"] + (" (ref)" if r_ is ref else ""), r_["timestep"] * 1e3, 1e3 * r_["slip_max"], 1e3 * r_["slip_rms"],
@@ -299,7 +310,8 @@ def check_integrator(md: bool) -> tuple[dict, str]:
           r_["status"] + (f" at {r_['t_fail']:.3f} s" if r_["t_fail"] else "")] for r_ in rows],
         md,
     )  # fmt: skip
-    return {"settings": {"ramp_to_rad_s": RAMP_W, "ramp_time_s": RAMP_T, "end_s": RAMP_END, "reference": "euler 0.05 ms"},
+    return {"settings": {"ramp_to_rad_s": RAMP_W, "ramp_time_s": RAMP_T, "end_s": RAMP_END, "reference": "euler 0.05 ms",
+                         "hold_window_s": [1.5, 2.0]},
             "rows": rows}, text  # fmt: skip
 
 
@@ -426,6 +438,9 @@ def push_run(m: mujoco.MjModel, force_y: float, t_end: float = 1.0) -> dict:
             "yaw_deg": math.degrees(th - r.x0[2]), "wheel_off_ground_s": off * r.dt}
 
 
+TIMING_STEPS = 5000
+
+
 def check_cone(md: bool) -> tuple[dict, str]:
     mu = 1.0
     m_ref = build()
@@ -448,16 +463,18 @@ def check_cone(md: bool) -> tuple[dict, str]:
             rb.ctrl(0.0, 0.0)
             rb.push((0.0, F, 0.0))
 
-        times = timed_steps(m, setup, 2000, 5)
-        rows.append({"setting": name, **kw, **res, "us_per_step": 1e6 * statistics.median(times) / 2000, "times_s": times})
+        times = timed_steps(m, setup, TIMING_STEPS, 5)
+        rows.append({"setting": name, **kw, **res, "us_per_step": 1e6 * statistics.median(times) / TIMING_STEPS,
+                     "us_per_step_best": 1e6 * min(times) / TIMING_STEPS, "times_s": times})  # fmt: skip
     text = table(
         f"4. Friction cone and creep: parked (ctrl 0), lateral push {F:.1f} N = 0.3*mu*m*g (mu {mu:g}; "
         f"{F / (mu * wheel_load):.2f} of mu*wheel load {wheel_load:.0f} N) at the axle midpoint",
-        ["setting", "creep speed at 1 s [mm/s]", "lateral displacement at 1 s [mm]", "cost [us/mj_step]", "status"],
-        [[r_["setting"], 1e3 * r_["vy"], 1e3 * r_["dy"], r_["us_per_step"], r_["status"]] for r_ in rows],
+        ["setting", "creep speed at 1 s [mm/s]", "lateral displacement at 1 s [mm]", "cost median [us/mj_step]",
+         "cost best [us/mj_step]", "status"],
+        [[r_["setting"], 1e3 * r_["vy"], 1e3 * r_["dy"], r_["us_per_step"], r_["us_per_step_best"], r_["status"]] for r_ in rows],
         md,
     )  # fmt: skip
-    return {"settings": {"force_N": F, "mu": mu, "mass_kg": r.mass, "wheel_load_N": wheel_load, "timing_steps": 2000,
+    return {"settings": {"force_N": F, "mu": mu, "mass_kg": r.mass, "wheel_load_N": wheel_load, "timing_steps": TIMING_STEPS,
                          "timing_reps": 5}, "rows": rows}, text  # fmt: skip
 
 
@@ -510,7 +527,7 @@ def check_servo(md: bool) -> tuple[dict, str]:
     sat = np.abs(tau) >= r.tau_max - 1e-9
     # reflected inertia per wheel (wheel spin + armature + half the rest of the robot at the rim)
     I_w = float(np.max(m.body_inertia[int(m.joint("left_wheel").bodyid[0])]) + m.dof_armature[r.dl])
-    J = I_w + 0.5 * (r.mass - 0.0) * r.R**2
+    J = I_w + 0.5 * r.mass * r.R**2  # estimate: half the whole robot mass at each rim
     row = {
         "cmd": STEP_W, "steady_speed": w_ss, "t63_s": t63, "droop": STEP_W - w_ss,
         "steady_torque": float(np.mean(tau[steady])), "torque_over_kv": float(np.mean(tau[steady])) / r.kv,
@@ -584,90 +601,118 @@ def check_odometry(md: bool) -> tuple[dict, str]:
 
 # --- 8. servo_inverse mapping --------------------------------------------------------------------
 class ConstantInput(Controller):
-    """u0 = 0.5, u1 = 0 for every t."""
+    """u0 = 0.5 (or the given value), u1 = 0 for every t."""
 
     name = "constant_input"
 
-    def __init__(self):
+    def __init__(self, u0: float = 0.5):
         self.gains = {}
+        self.u0 = u0
 
     def law(self, t, z0, z1, z2, memory, dt, ops):
-        return (0.5, 0.0, memory, ())
+        return (self.u0, 0.0, memory, ())
 
 
 MAP_DT, MAP_T, MAP_T0 = 0.01, 4 * math.pi, 2.0
 
 
-def mapping_run(channel: str, A: float, wheel_load: float) -> dict:
+def mapping_run(channel: str, A: float, wheel_load: float, baseline: dict | None = None, u0: float = 0.5) -> dict:
+    """One MujocoPlant run; ``baseline``: the A = 0 run's deviation (servo droop etc.) to subtract."""
     d0 = (Sin(A, 1.0),) if channel == "D0" and A else ()
     d1 = (Sin(A, 1.0),) if channel == "D1" and A else ()
     n = int(round(MAP_T / MAP_DT))
     plant = MujocoPlant(MujocoSpec(model=str(SCENE)), (0.0, 0.0, 0.0), Disturbance(d0, d1), MAP_DT, n)
-    traj = loop.simulate(ConstantInput(), plant, n)
+    traj = loop.simulate(ConstantInput(u0), plant, n)
     c = traj.columns
     t = c["t"]
-    sel = t >= MAP_T0
     th = c["theta"]
     R, L = plant.geo.radius, plant.geo.track
     if channel == "D0":
         ideal = c["D0"] / np.cos(th)
         dev = c["v"] - c["v_cmd"]
-        rate = np.gradient(ideal, t)
-        applied = plant.m_eff * rate + plant.b_v * ideal  # N
+        applied = plant.m_eff * np.gradient(ideal, t) + plant.b_v * ideal if len(t) > 1 else np.zeros_like(t)  # N
+        nominal = A * math.hypot(plant.m_eff, plant.b_v)  # peak at theta = 0
         traction = 1.0 * wheel_load  # N, mu = 1
-        wheel_tau_needed = plant.geo.kv * np.abs(ideal) / R  # per wheel, servo alone
+        wheel_tau_needed = plant.geo.kv * np.abs(ideal) / R  # per wheel: servo reaction to a speed offset v_d
     else:
         ideal = c["D1"] * np.cos(th) ** 2
         dev = c["omega"] - c["omega_cmd"]
-        rate = np.gradient(ideal, t)
-        applied = plant.I_eff * rate + plant.b_w * ideal  # N m
+        applied = plant.I_eff * np.gradient(ideal, t) + plant.b_w * ideal if len(t) > 1 else np.zeros_like(t)  # N m
+        nominal = A * math.hypot(plant.I_eff, plant.b_w)
         traction = 1.0 * wheel_load * L / 2  # N m: both wheels' longitudinal friction at arm L/2
         wheel_tau_needed = plant.geo.kv * np.abs(ideal) * L / (2 * R)
+    ok = traj.failure is None
+    sel = t >= MAP_T0
     dev_s, ideal_s = dev[sel], ideal[sel]
-    ok = traj.failure is None and sel.any()
-    corr = float(np.corrcoef(dev_s, ideal_s)[0, 1]) if ok and np.std(ideal_s) > 0 else float("nan")
-    tq = np.maximum(np.abs(c["torque_l"]), np.abs(c["torque_r"]))
-    return {
-        "channel": channel, "A": A, "failure": traj.failure.reason if traj.failure else "",
-        "t_end": float(t[-1]) if len(t) else 0.0,
-        "corr": corr,
-        "rms_ratio": rms(dev_s) / rms(ideal_s) if ok and rms(ideal_s) > 0 else float("nan"),
-        "rel_residual": rms(dev_s - ideal_s) / rms(ideal_s) if ok and rms(ideal_s) > 0 else float("nan"),
+    out = {
+        "channel": channel, "A": A, "u0": u0, "completed": ok, "t_end": float(t[-1]) if len(t) else 0.0,
+        "failure": traj.failure.reason if traj.failure else "",
         "rms_dev": rms(dev_s), "rms_ideal": rms(ideal_s),
         "peak_slip_long_l": float(np.max(np.abs(c["slip_long_l"][sel]))) if sel.any() else float("nan"),
         "peak_slip_lateral": float(np.max(np.abs(c["slip_lateral"][sel]))) if sel.any() else float("nan"),
-        "peak_applied": float(np.max(np.abs(applied[sel]))) if sel.any() else 0.0,
-        "traction": traction,
-        "peak_wheel_torque": float(np.max(tq[sel])) if sel.any() else float("nan"),
+        "peak_applied": float(np.max(np.abs(applied[sel]))) if sel.any() else float("nan"),
+        "nominal_peak_applied": nominal, "traction": traction,
+        "peak_wheel_torque": float(np.max(np.maximum(np.abs(c["torque_l"]), np.abs(c["torque_r"]))[sel])) if sel.any() else 0.0,
         "peak_wheel_torque_needed": float(np.max(wheel_tau_needed[sel])) if sel.any() else 0.0,
-        "time_at_torque_limit_s": float(np.sum(tq[sel] >= plant.geo.torque_limit - 1e-9) * MAP_DT),
-        "saturated_cmd_steps": int(np.sum(c["saturated"][sel])),
-        "theta_range": [float(np.min(th)), float(np.max(th))],
+        "time_at_torque_limit_s": float(np.sum(np.maximum(np.abs(c["torque_l"]), np.abs(c["torque_r"]))[sel]
+                                               >= plant.geo.torque_limit - 1e-9) * MAP_DT),
+        "theta_range": [float(np.min(th)), float(np.max(th))] if len(th) else [],
         "m_eff": plant.m_eff, "b_v": plant.b_v, "I_eff": plant.I_eff, "b_w": plant.b_w,
+        "dev": dev, "t": t,
     }  # fmt: skip
+    nan = float("nan")
+    out["corr"] = out["rms_ratio"] = out["rel_residual"] = out["gain_corrected"] = out["rel_residual_corrected"] = nan
+    if ok and out["rms_ideal"] > 0:
+        out["corr"] = float(np.corrcoef(dev_s, ideal_s)[0, 1])
+        out["rms_ratio"] = out["rms_dev"] / out["rms_ideal"]
+        out["rel_residual"] = rms(dev_s - ideal_s) / out["rms_ideal"]
+        if baseline is not None and len(baseline["dev"]) == len(dev):
+            e = dev_s - baseline["dev"][sel]
+            out["gain_corrected"] = float(np.dot(e, ideal_s) / np.dot(ideal_s, ideal_s))  # least-squares slope
+            out["rel_residual_corrected"] = rms(e - ideal_s) / out["rms_ideal"]
+    return out
 
 
 def check_mapping(md: bool) -> tuple[dict, str]:
     wheel_load, _ = Robot(build()).normal_loads()
-    rows = [mapping_run("D0", A, wheel_load) for A in (0.0, 0.02, 0.1, 0.3)]
-    rows += [mapping_run("D1", A, wheel_load) for A in (0.0, 0.05, 0.2, 0.5)]
+    base = mapping_run("D0", 0.0, wheel_load)
+    rows = [base] + [mapping_run("D0", A, wheel_load, base) for A in (0.02, 0.1, 0.3)]
+    base1 = mapping_run("D1", 0.0, wheel_load)
+    rows += [base1] + [mapping_run("D1", A, wheel_load, base1) for A in (0.05, 0.2, 0.5)]
+    base_still = mapping_run("D1", 0.0, wheel_load, u0=0.0)
+    rows += [base_still, mapping_run("D1", 0.05, wheel_load, base_still, u0=0.0)]  # robot not driving
+    # yaw coupling of a centre of mass a distance d behind the axle, per unit yaw rate at forward speed v: m d v
+    rb = Robot(build())
+    com_d = float(rb.d.xpos[rb.chassis][0] - rb.d.subtree_com[rb.chassis][0])
+    for r_ in rows:
+        del r_["dev"], r_["t"]
     p = rows[0]
+
+    def fail(r_):
+        return f"{r_['failure'].split(':')[0]} at t = {r_['t_end']:.2f} s" if r_["failure"] else "-"
+
     text = table(
-        f"8. servo_inverse mapping: MujocoPlant, u0 = 0.5, u1 = 0, D = A sin(t), control_dt {MAP_DT:g} s, {MAP_T:.2f} s, "
-        f"stats over t >= {MAP_T0:g} s. D0: v - v_cmd vs D0/cos(theta), force m_eff dv_d/dt + b_v v_d "
-        f"(m_eff {p['m_eff']:.2f} kg, b_v {p['b_v']:.1f} N s/m); D1: omega - omega_cmd vs D1 cos^2(theta), torque "
-        f"I_eff dw_d/dt + b_w w_d (I_eff {p['I_eff']:.2f} kg m^2, b_w {p['b_w']:.1f} N m s); traction = mu*wheel load "
-        f"(x L/2 for yaw), mu = 1",
-        ["channel", "A", "corr", "RMS dev / RMS ideal", "RMS(dev - ideal) / RMS ideal", "RMS dev", "peak |slip_long_l| [m/s]",
-         "peak applied [N | N m]", "traction [N | N m]", "peak |wheel torque| [N m]", "servo torque needed [N m]",
+        f"8. servo_inverse mapping: MujocoPlant, u0 = 0.5 (last two rows: 0), u1 = 0, D = A sin(t), "
+        f"control_dt {MAP_DT:g} s, {MAP_T:.2f} s, "
+        f"stats over t >= {MAP_T0:g} s; dev = v - v_cmd (D0) or omega - omega_cmd (D1); "
+        "ideal = D0/cos(theta) or D1 cos^2(theta); "
+        f"corrected = dev minus the A = 0 run's dev. Applied = m_eff dv_d/dt + b_v v_d (m_eff {p['m_eff']:.2f} kg, b_v "
+        f"{p['b_v']:.1f} N s/m) or I_eff dw_d/dt + b_w w_d (I_eff {p['I_eff']:.3f} kg m^2, b_w {p['b_w']:.2f} N m s); "
+        "traction = mu * wheel load (x L/2 for yaw), mu = 1; torque limit 6 N m",
+        ["channel", "A", "u0", "corr", "RMS dev / RMS ideal", "RMS(dev - ideal) / RMS ideal", "gain (corrected)",
+         "RMS(dev - ideal) / RMS ideal (corrected)", "peak slip_long_l [m/s]", "nominal peak applied [N, N m]",
+         "peak applied [N, N m]", "traction [N, N m]", "peak wheel torque [N m]", "servo torque needed [N m]",
          "time at torque limit [s]", "failure"],
-        [[r_["channel"], r_["A"], r_["corr"], r_["rms_ratio"], r_["rel_residual"], r_["rms_dev"], r_["peak_slip_long_l"],
-          r_["peak_applied"], r_["traction"], r_["peak_wheel_torque"], r_["peak_wheel_torque_needed"],
-          r_["time_at_torque_limit_s"], r_["failure"] or "-"] for r_ in rows],
+        [[r_["channel"], r_["A"], r_["u0"], f"{r_['corr']:.5f}" if math.isfinite(r_["corr"]) else "-", r_["rms_ratio"],
+          r_["rel_residual"], r_["gain_corrected"],
+          r_["rel_residual_corrected"], r_["peak_slip_long_l"], r_["nominal_peak_applied"], r_["peak_applied"], r_["traction"],
+          r_["peak_wheel_torque"], r_["peak_wheel_torque_needed"], r_["time_at_torque_limit_s"], fail(r_)] for r_ in rows],
         md,
     )  # fmt: skip
     return {"settings": {"control_dt": MAP_DT, "duration_s": MAP_T, "stats_from_s": MAP_T0, "u0": 0.5, "u1": 0.0,
-                         "wheel_load_N": wheel_load, "mu": 1.0}, "rows": rows}, text  # fmt: skip
+                         "initial": [0.0, 0.0, 0.0], "wheel_load_N": wheel_load, "mu": 1.0, "com_behind_axle_m": com_d,
+                         "m_d_v_over_b_w": rb.mass * com_d * 0.5 / p["b_w"]}, "rows": rows}, text + (
+        f"COM {com_d:.4f} m behind the axle: m d v / b_w at v = 0.5 m/s = {rb.mass * com_d * 0.5 / p['b_w']:.4f}\n")  # fmt: skip
 
 
 # --- 9. raw speed --------------------------------------------------------------------------------
@@ -695,11 +740,12 @@ def check_speed(md: bool) -> tuple[dict, str]:
     ]
     for r_ in rows:
         r_["steps_per_s"] = n / r_["median_s"]
+        r_["steps_per_s_best"] = n / min(r_["times_s"])
         r_["us_per_step"] = 1e6 * r_["median_s"] / n
     text = table(
         f"9. Raw speed: scene as modelled, robot driving (ctrl 6, 7 rad/s), {n} steps, median of {reps} runs",
-        ["mode", "median [s]", "steps/s", "us/step"],
-        [[r_["mode"], r_["median_s"], r_["steps_per_s"], r_["us_per_step"]] for r_ in rows],
+        ["mode", "median [s]", "steps/s (median)", "steps/s (best)", "us/step (median)"],
+        [[r_["mode"], r_["median_s"], r_["steps_per_s"], r_["steps_per_s_best"], r_["us_per_step"]] for r_ in rows],
         md,
     )
     return {"settings": {"steps": n, "reps": reps}, "rows": rows}, text
@@ -746,13 +792,19 @@ def main(argv=None) -> int:
         "platform": platform.platform(),
         "cpu_count": os.cpu_count(),
         "scene": str(SCENE.relative_to(ROOT)),
+        "source_sha256": {
+            str(f.relative_to(ROOT)): hashlib.sha256(f.read_bytes()).hexdigest()
+            for f in (SCENE, SCENE.with_name("warehouse_amr.xml"), ROOT / "ftctrl" / "plants" / "physics.py")
+        },
         "checks": {},
     }
     for key, fn in CHECKS:
         if only and key.split("_")[0] not in only:
             continue
         t0 = time.perf_counter()
+        MD_TABLES.clear()
         res, text = fn(args.markdown)
+        res["table_markdown"] = "\n".join(MD_TABLES)
         res["wall_s"] = time.perf_counter() - t0
         out["checks"][key] = res
         print(text)

@@ -131,8 +131,8 @@ def main():
         "physics steps",
         "best [s]",
         "median [s]",
-        "physics steps/s (median)",
-        "speed / raw per-call",
+        "physics steps/s (best)",
+        "speed / raw per-call (best)",
     ]
     print(text_table(headers, rows))
     print()

@@ -359,7 +359,7 @@ class MujocoPlant(Plant):
         if self.cfg.feedback == "odometry":
             x, y, th = self._odo
         else:
-            x, y, th = self.true_pose()
+            x, y, th = self._pose
         nz = self.cfg.noise
         if nz.position_std > 0 or nz.heading_std > 0:
             e = self._rng.standard_normal(3)
@@ -400,7 +400,7 @@ class MujocoPlant(Plant):
         # velocities, wheel speeds and torques from the ftctrl_* sensors, which MuJoCo evaluates
         # at the start of the last physics step (at most one timestep old)
         vx, vy, _, _, _, gz, _, _, wl, wr, tl, tr = self._sens.tolist()
-        x, y, th = self.true_pose()
+        x, y, th = self._pose
         h = 0.5 * geo.track
         R = geo.radius
         self._rows.append(
@@ -420,6 +420,7 @@ class MujocoPlant(Plant):
             raise RunFailure(reason, self._state_dict())
         if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.5:  # chassis z axis more than 60 degrees from vertical
             raise RunFailure("robot flipped (chassis tilted more than 60 degrees)", self._state_dict())
+        self._pose = (x, y, math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)))
         if self.cfg.feedback == "odometry":  # encoders: the wheel angles after the step
             q = self.data.qpos
             self._update_odometry(float(q[self.geo.qadr_l]), float(q[self.geo.qadr_r]))
