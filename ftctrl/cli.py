@@ -25,7 +25,7 @@ def _load(args) -> scenario.Scenario:
     return scenario.load(path, args.set)
 
 
-def run_table(runs) -> str:
+def run_table(runs, markdown: bool = False) -> str:
     rows = []
     for r in runs:
         m = r.metrics
@@ -48,7 +48,7 @@ def run_table(runs) -> str:
         )
     headers = ["plant", "controller", "status", "settle[s]", "bound[s]", "|z12|@T1"]
     headers += ["peak|u0|", "peak|u1|", "energy", "x_f", "y_f", "theta_f"]
-    return text_table(headers, rows)
+    return (markdown_table if markdown else text_table)(headers, rows)
 
 
 def cmd_run(args) -> int:
@@ -57,14 +57,36 @@ def cmd_run(args) -> int:
     scn = _load(args)
     plant = args.plant or scn.plant
     out = Path(args.out) if args.out else Path("results") / scn.name
+    if args.rerun != "off":
+        from .recording import parse_mode
+
+        try:
+            parse_mode(args.rerun)
+        except ValueError as err:
+            raise ConfigError("--rerun", str(err), args.rerun, source="command line") from None
     try:
-        runs = runner.run(scn, plant)
+        built = runner.build_plants(scn, plant)
     except ConfigError as err:  # found while building a plant (e.g. the mujoco: section)
         raise err.with_source(str(resolve_scenario(args.scenario))) from None
+    recorder = None
+    observers = {}
+    if args.rerun != "off":
+        from .recording import Recorder, RobotShape
+
+        recorder = Recorder(args.rerun, out, scn, list(built))
+        phys = built.get("mujoco")
+        if phys is not None:
+            recorder.set_shape(RobotShape(radius=phys.geo.radius, track=phys.geo.track))
+        observers = {name: recorder.observer(name) for name in built}
+    runs = runner.run(scn, plant, observers, built)
     extra = None
     if len(runs) == 2:
         extra = {"comparison": runner.comparison(runs[0], runs[1])}
-    results.write(out, scn, runs, extra)
+    results.write(out, scn, runs, extra, keep=["recording.rrd"] if recorder is not None else ())
+    if recorder is not None:
+        for r in runs:
+            recorder.failure(r.plant, r.trajectory.failure)
+        recorder.finish(run_table(runs, markdown=True))
     print(f"scenario {scn.name}  hash {scn.hash()}  ({scn.n_steps} steps of {scn.control_dt:g} s)")
     print(run_table(runs))
     for r in runs:
@@ -80,6 +102,8 @@ def cmd_run(args) -> int:
             f"settling-time difference {fmt(cmp['settling_time_difference'])} s"
         )
     print(f"wrote {out}/summary.json")
+    if recorder is not None and recorder.path is not None:
+        print(f"wrote rerun recording {recorder.path}")
     return EXIT_OK if all(r.status == "ok" for r in runs) else EXIT_RUN_FAILED
 
 
@@ -149,6 +173,22 @@ def cmd_keys(args) -> int:
     return EXIT_OK
 
 
+def cmd_plot(args) -> int:
+    from .plotting import PlottingUnavailable, plot_results
+
+    d = Path(args.results)
+    if not (d / "summary.json").exists():
+        raise ConfigError("", "a results directory with summary.json (from ftctrl run)", str(d), source=str(d))
+    try:
+        paths = plot_results(d, Path(args.out) if args.out else None)
+    except PlottingUnavailable as err:
+        print(f"error: ftctrl plot: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for p in paths:
+        print(f"wrote {p}")
+    return EXIT_OK
+
+
 def cmd_report(args) -> int:
     from . import report
 
@@ -172,6 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
     scenario_args(sp)
     sp.add_argument("--plant", choices=["ideal", "mujoco", "both"], help="plant to run on (default: the scenario's)")
     sp.add_argument("--out", help="results directory (default results/<scenario name>)")
+    sp.add_argument(
+        "--rerun", default="off", metavar="MODE", help="off | save:PATH.rrd | spawn | connect:URL | serve (default off)"
+    )
     sp.set_defaults(func=cmd_run)
 
     sp = sub.add_parser("validate", help="check a scenario without running it (builds the physics model)")
@@ -185,6 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("keys", help="every scenario key with its type, default and meaning")
     sp.add_argument("--markdown", action="store_true", help="Markdown (docs/scenarios.md)")
     sp.set_defaults(func=cmd_keys)
+
+    sp = sub.add_parser("plot", help="PNG figures from a results directory (needs matplotlib)")
+    sp.add_argument("results", help="results directory written by ftctrl run")
+    sp.add_argument("--out", help="figure directory (default RESULTS/figures)")
+    sp.set_defaults(func=cmd_plot)
 
     sp = sub.add_parser("report", help="reproduction report")
     sp.add_argument("which", choices=["paper"])

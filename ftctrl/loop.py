@@ -58,8 +58,12 @@ class Trajectory:
         return np.append(self.columns["t"], self.final["t"])
 
 
-def simulate(controller: Controller, plant: Plant, n_steps: int) -> Trajectory:
-    """Run ``controller`` on ``plant`` for ``n_steps`` holds of ``plant.dt`` (scalar fast path)."""
+def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, chunk: int = 10000) -> Trajectory:
+    """Run ``controller`` on ``plant`` for ``n_steps`` holds of ``plant.dt`` (scalar fast path).
+
+    ``observer``, if given, is called during the run with each new block of rows (a dict of
+    column arrays, every ``chunk`` steps and once more at the end), e.g. to stream to a viewer.
+    """
     dt = plant.dt
     z = plant.reset()
     mem = controller.initial_memory()
@@ -67,23 +71,34 @@ def simulate(controller: Controller, plant: Plant, n_steps: int) -> Trajectory:
     append = rows.append
     step_c = controller.step
     step_p = plant.step
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
     failure = None
     k = 0
+    emitted = 0
+    blocks: list[np.ndarray] = []  # rows already converted for the observer, reused at the end
+    block = chunk if observer is not None else max(n_steps, 1)
     try:
-        for k in range(n_steps):
-            t = k * dt
-            u0, u1, mem_next, sig = step_c(t, z, mem, dt)
-            append((t, z[0], z[1], z[2], u0, u1, *sig, *mem))
-            z = step_p(k, u0, u1)
-            mem = mem_next
+        for start in range(0, n_steps, block):
+            for k in range(start, min(start + block, n_steps)):
+                t = k * dt
+                u0, u1, mem_next, sig = step_c(t, z, mem, dt)
+                append((t, z[0], z[1], z[2], u0, u1, *sig, *mem))
+                z = step_p(k, u0, u1)
+                mem = mem_next
+            if observer is not None:
+                emitted = _emit(observer, rows, emitted, len(rows), names, plant, blocks)
     except RunFailure as err:
         failure = Failure(err.reason, (k + 1) * dt, err.state)
     except ArithmeticError as err:  # e.g. float overflow inside the control law
         failure = Failure(f"arithmetic error in the controller: {err}", k * dt, {"z0": z[0], "z1": z[1], "z2": z[2]})
         rows = rows[:k]
     n_rows = len(rows)
-    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
-    data = np.array(rows, dtype=float).reshape(n_rows, len(names))
+    if observer is not None and emitted < n_rows:
+        _emit(observer, rows, emitted, n_rows, names, plant, blocks)
+    if blocks:
+        data = np.concatenate(blocks)[:n_rows]
+    else:
+        data = np.array(rows, dtype=float).reshape(n_rows, len(names))
     columns = {name: data[:, i].copy() for i, name in enumerate(names)}
     if failure is not None and n_rows:
         # the last good state is the one at the last logged row
@@ -95,8 +110,7 @@ def simulate(controller: Controller, plant: Plant, n_steps: int) -> Trajectory:
     final = {"t": float(tf), "z0": float(zf[0]), "z1": float(zf[1]), "z2": float(zf[2])}
     final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
     zs = np.vstack([data[:, 1:4], np.array(zf, dtype=float)[None, :]]) if n_rows else np.array([zf], dtype=float)
-    plant_cols = plant.columns(zs, n_rows)
-    columns.update(plant_cols)
+    columns.update(plant.columns(data[:, 1:4], 0, n_rows))
     final.update(_final_pose(plant, zs))
     return Trajectory(
         columns,
@@ -109,6 +123,17 @@ def simulate(controller: Controller, plant: Plant, n_steps: int) -> Trajectory:
         signal_names=controller.signal_names,
         memory_names=controller.memory_names,
     )
+
+
+def _emit(observer, rows, start, stop, names, plant, blocks) -> int:
+    if stop <= start:
+        return start
+    data = np.array(rows[start:stop], dtype=float).reshape(stop - start, len(names))
+    blocks.append(data)
+    cols = {name: data[:, i] for i, name in enumerate(names)}
+    cols.update(plant.columns(data[:, 1:4], start, stop))
+    observer(cols)
+    return stop
 
 
 def _final_pose(plant, zs) -> dict[str, float]:
@@ -177,7 +202,7 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
         final = {"t": float(tf), "z0": float(zf[0]), "z1": float(zf[1]), "z2": float(zf[2])}
         final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
         zs = np.vstack([data[:, 1:4], np.array(zf, dtype=float)[None, :]])
-        cols.update(plant.columns(zs, n_rows, b))
+        cols.update(plant.columns(data[:, 1:4], 0, n_rows, b))
         final.update({"x": float(zs[-1, 0]), "y": float(zs[-1, 1]), "theta": float(np.arctan(zs[-1, 2]))})
         out.append(
             Trajectory(

@@ -118,7 +118,45 @@ def _settle_text(v):
     return "never" if v is None else f"{v:.3f}"
 
 
-def build_report(quick: bool = False) -> str:
+FIGURES = (  # (case, controller key, IC label): runs whose figures the report embeds
+    (1, "anftsmc", "diag r=10"),
+    (1, "anftsmc", "diag r=1"),
+    (1, "defoort", "diag r=10"),
+)
+
+
+def _figures(R, out: Path) -> list[str]:
+    """Results and PNGs for the runs in FIGURES under ``out/figures``; Markdown lines to embed."""
+    from . import results
+
+    try:
+        from .plotting import PlottingUnavailable, plot_results
+    except ImportError:  # pragma: no cover
+        return ["(figures skipped: plotting unavailable)"]
+    lines = []
+    for case, key, label in FIGURES:
+        if (case, key, label) not in R:
+            continue
+        scn, run = R[(case, key, label)]
+        slug = f"case{case}_{key}_{label.replace(' ', '_').replace('=', '')}"
+        rdir = out / "runs" / slug
+        results.write(rdir, scn, [run])
+        try:
+            paths = plot_results(rdir, out / "figures" / slug)
+        except PlottingUnavailable as err:
+            return [f"(figures skipped: {err})"]
+        keep = ("states.png", "inputs.png", "estimates.png", "xyz3d.png")
+        lines.append(f"**Case {case}, {key}, {label}** (`{scn.controller.name}/{scn.controller.preset}`):")
+        lines.append("")
+        lines += [f"![{p.stem}](figures/{slug}/{p.name})" for p in paths if p.name in keep]
+        for p in paths:
+            if p.name not in keep:
+                p.unlink()
+        lines.append("")
+    return lines
+
+
+def build_report(quick: bool = False, figures_dir: Path | None = None) -> str:
     ics, R = _runs(quick)
     labels = [lab for lab, _ in ics]
     any_scn = next(iter(R.values()))[0]
@@ -442,6 +480,13 @@ def build_report(quick: bool = False) -> str:
             [[i + 1, c[0], c[1], c[2], c[3]] for i, c in enumerate(claims)],
         )
     )
+    if figures_dir is not None:
+        w("")
+        w("## Figures")
+        w("")
+        w("The paper's figures, regenerated for three runs (dashed line: T1).")
+        w("")
+        lines += _figures(R, figures_dir)
     w("")
     w("## Notes")
     w("")
@@ -465,7 +510,7 @@ def _verdict(flags: list[bool]) -> str:
 def write_paper_report(out: Path, quick: bool = False) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    text = build_report(quick)
+    text = build_report(quick, figures_dir=out)
     path = out / "REPORT.md"
     tmp = out / ".REPORT.md.tmp"
     tmp.write_text(text)

@@ -83,16 +83,26 @@ def timeseries_table(run: Run) -> pa.Table:
     return pa.table({n: pa.array(np.asarray(cols[n], dtype=float)) for n in names})
 
 
-def write(out_dir: str | Path, scn: Scenario, runs: list[Run], extra: dict | None = None) -> Path:
-    """Write ``summary.json`` and one parquet file per plant into ``out_dir`` atomically."""
+def write(out_dir: str | Path, scn: Scenario, runs: list[Run], extra: dict | None = None, keep=()) -> Path:
+    """Write ``summary.json`` and one parquet file per plant into ``out_dir`` atomically.
+
+    Files named in ``keep`` that already exist in ``out_dir`` (e.g. a rerun recording being
+    written during the run) are moved into the new directory (same inode: open writers go on).
+    """
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; results are ordinary files
     try:
         for run in runs:
             (tmp / run.plant).mkdir(exist_ok=True)
             pq.write_table(timeseries_table(run), tmp / run.plant / "timeseries.parquet")
         (tmp / "summary.json").write_text(json.dumps(summary(scn, runs, extra), indent=2) + "\n")
+        for name in keep:
+            if (out_dir / name).exists():
+                os.replace(out_dir / name, tmp / name)
         if out_dir.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old.", dir=out_dir.parent))
             os.replace(out_dir, old / "x")

@@ -38,10 +38,10 @@ def make_ideal_plant(scn: Scenario) -> IdealPlant:
     )
 
 
-def run_ideal(scn: Scenario) -> Run:
-    """Run ``scn`` on the ideal plant (scalar fast path)."""
+def run_ideal(scn: Scenario, observer=None) -> Run:
+    """Run ``scn`` on the ideal plant (scalar fast path); ``observer`` sees blocks of rows live."""
     controller = scn.controller.build()
-    traj = simulate(controller, make_ideal_plant(scn), scn.n_steps)
+    traj = simulate(controller, make_ideal_plant(scn), scn.n_steps, observer=observer)
     return Run("ideal", traj, _metrics(scn, traj, controller))
 
 
@@ -86,11 +86,11 @@ def make_mujoco_plant(scn: Scenario):
     )
 
 
-def run_mujoco(scn: Scenario, plant=None) -> Run:
+def run_mujoco(scn: Scenario, plant=None, observer=None) -> Run:
     """Run ``scn`` on the MuJoCo plant, with the same controller settings as the ideal plant."""
     controller = scn.controller.build()
     plant = plant if plant is not None else make_mujoco_plant(scn)
-    traj = simulate(controller, plant, scn.n_steps)
+    traj = simulate(controller, plant, scn.n_steps, observer=observer)
     return Run("mujoco", traj, _metrics(scn, traj, controller))
 
 
@@ -109,16 +109,25 @@ def check(scn: Scenario, plant: str | None = None) -> None:
         make_mujoco_plant(scn)
 
 
-def run(scn: Scenario, plant: str | None = None) -> list[Run]:
+def build_plants(scn: Scenario, plant: str | None = None) -> dict:
+    """The plants a run needs, built (and so checked) before anything runs: {"ideal": None,
+    "mujoco": MujocoPlant} (the ideal plant is cheap and built by :func:`run_ideal`)."""
+    names = plants_of(scn, plant)
+    return {name: (make_mujoco_plant(scn) if name == "mujoco" else None) for name in names}
+
+
+def run(scn: Scenario, plant: str | None = None, observers: dict | None = None, built: dict | None = None) -> list[Run]:
     """Run a scenario on its plant(s) (or ``plant``: ideal, mujoco, both); one :class:`Run` each.
 
     Every plant is built first, so a bad ``mujoco:`` section fails before anything runs.
+    ``observers`` maps a plant name to a live observer of its rows (e.g. a rerun recorder).
     """
-    names = plants_of(scn, plant)
-    built = {"mujoco": make_mujoco_plant(scn)} if "mujoco" in names else {}
+    built = built if built is not None else build_plants(scn, plant)
+    observers = observers or {}
     out = []
-    for name in names:
-        out.append(run_ideal(scn) if name == "ideal" else run_mujoco(scn, built["mujoco"]))
+    for name, obj in built.items():
+        obs = observers.get(name)
+        out.append(run_ideal(scn, obs) if name == "ideal" else run_mujoco(scn, obj, obs))
     return out
 
 

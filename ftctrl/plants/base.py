@@ -56,10 +56,11 @@ class Plant:
         """
         raise NotImplementedError
 
-    def columns(self, z, n_rows: int) -> dict:
-        """Per-step columns the plant adds to the time series (``n_rows`` rows, rows k = 0...).
+    def columns(self, z, start: int, stop: int) -> dict:
+        """Per-step columns the plant adds to the time series, for rows ``start .. stop - 1``.
 
-        ``z`` holds the chained states seen by the controller, shape (n_rows + 1, 3), the last
-        row being the state after the final step.
+        ``z`` holds the chained states the controller saw at those rows, shape (stop - start, 3).
+        Called once at the end of a run for all rows, and during a run for each new chunk of
+        rows when someone is streaming it (:func:`ftctrl.loop.simulate`'s ``observer``).
         """
         raise NotImplementedError

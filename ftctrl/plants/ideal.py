@@ -142,14 +142,14 @@ class IdealPlant(Plant):
         self._s = s
         return s if self.model == "chained" else (s[0], s[1], math.tan(s[2]))
 
-    def columns(self, z, n_rows):
+    def columns(self, z, start, stop):
         z = np.asarray(z)
         return {
-            "x": z[:n_rows, 0],
-            "y": z[:n_rows, 1],
-            "theta": np.arctan(z[:n_rows, 2]),
-            "D0": self.D_at[0][:n_rows],
-            "D1": self.D_at[1][:n_rows],
+            "x": z[:, 0],
+            "y": z[:, 1],
+            "theta": np.arctan(z[:, 2]),
+            "D0": self.D_at[0][start:stop],
+            "D1": self.D_at[1][start:stop],
         }
 
 
@@ -201,11 +201,11 @@ class IdealPlantBatch:
         self._s = tuple(np.where(keep, new, old) for new, old in zip(s, self._s))
         return self.chained_state(), failed_now
 
-    def columns(self, z, n_rows: int, member: int) -> dict:
+    def columns(self, z, start: int, stop: int, member: int) -> dict:
         """Per-step columns of batch member ``member`` (see :meth:`Plant.columns`)."""
         z = np.asarray(z)
-        d0, d1 = (d[:n_rows, member] if d.ndim == 2 else d[:n_rows] for d in self.D_at)
-        return {"x": z[:n_rows, 0], "y": z[:n_rows, 1], "theta": np.arctan(z[:n_rows, 2]), "D0": d0, "D1": d1}
+        d0, d1 = (d[start:stop, member] if d.ndim == 2 else d[start:stop] for d in self.D_at)
+        return {"x": z[:, 0], "y": z[:, 1], "theta": np.arctan(z[:, 2]), "D0": d0, "D1": d1}
 
     def failure_state(self, i: int) -> tuple[str, dict]:
         """Reason and state of member ``i`` that failed in the last ``step``."""

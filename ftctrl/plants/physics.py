@@ -399,13 +399,13 @@ class MujocoPlant(Plant):
         # measurements for the row at t_k: the pose from the free joint (after the last step);
         # velocities, wheel speeds and torques from the ftctrl_* sensors, which MuJoCo evaluates
         # at the start of the last physics step (at most one timestep old)
-        vx, vy, _, _, _, gz, _, _, wl, wr, tl, tr = self._sens.tolist()
+        vx, vy, _, _, _, gz, pl, pr, wl, wr, tl, tr = self._sens.tolist()
         x, y, th = self._pose
         h = 0.5 * geo.track
         R = geo.radius
         self._rows.append(
             (x, y, th, vx, gz, wl, wr, tl, tr, vy, R * wl - (vx - gz * h), R * wr - (vx + gz * h),
-             v_cmd, om_cmd, wl_c, wr_c, 1.0 if sat else 0.0)
+             v_cmd, om_cmd, wl_c, wr_c, 1.0 if sat else 0.0, pl, pr)
         )  # fmt: skip
         if self._use_d or self._forces:
             self._apply_wrench(k, th)  # overwritten every control step, held over it
@@ -430,14 +430,14 @@ class MujocoPlant(Plant):
     COLUMNS = (
         "x", "y", "theta", "v", "omega", "wheel_vel_l", "wheel_vel_r", "torque_l", "torque_r",
         "slip_lateral", "slip_long_l", "slip_long_r", "v_cmd", "omega_cmd", "wheel_cmd_l", "wheel_cmd_r", "saturated",
+        "wheel_pos_l", "wheel_pos_r",
     )  # fmt: skip
 
-    def columns(self, z, n_rows):
-        data = np.array(self._rows[:n_rows], dtype=float).reshape(-1, len(self.COLUMNS))
-        cols = {name: data[:, i] for i, name in enumerate(self.COLUMNS)}
-        cols["theta"] = np.unwrap(cols["theta"]) if n_rows else cols["theta"]
-        cols["D0"] = self.D_at[0][:n_rows]
-        cols["D1"] = self.D_at[1][:n_rows]
+    def columns(self, z, start, stop):
+        data = np.array(self._rows[start:stop], dtype=float).reshape(-1, len(self.COLUMNS))
+        cols = {name: data[:, i].copy() for i, name in enumerate(self.COLUMNS)}
+        cols["D0"] = self.D_at[0][start:stop]
+        cols["D1"] = self.D_at[1][start:stop]
         return cols
 
     def final_pose(self) -> dict[str, float]:

@@ -1,0 +1,135 @@
+"""Figures from a results directory (``ftctrl plot DIR``), with matplotlib (optional extra).
+
+Writes PNGs into ``DIR/figures/`` (or ``--out``):
+
+- ``states.png``: x, y, theta against t (paper Figs. 4, 8, 11), every plant overlaid;
+- ``inputs.png``: u0, u1 (Figs. 5, 9, 12);
+- ``estimates.png``: d0_hat, d1_hat, d2_hat (Figs. 6, 10, 13), for controllers that adapt;
+- ``xy.png``: the x-y path; ``xyz3d.png``: (x, y, theta) in 3D (Fig. 7);
+- ``overlay.png``: ideal against physics (position deviation and heading), under ``plant: both``.
+
+The core of ftctrl does not need matplotlib; only this module imports it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+COLOURS = {"ideal": "#4682dc", "mujoco": "#eb781e"}
+
+
+class PlottingUnavailable(RuntimeError):
+    pass
+
+
+def _plt():
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise PlottingUnavailable("matplotlib is not installed (pip install 'ftctrl[plot]')") from None
+    return plt
+
+
+def load(results_dir: Path) -> tuple[dict, dict[str, dict[str, np.ndarray]]]:
+    results_dir = Path(results_dir)
+    summary = json.loads((results_dir / "summary.json").read_text())
+    series = {}
+    for run in summary["runs"]:
+        tab = pq.read_table(results_dir / run["timeseries"])
+        series[run["plant"]] = {n: tab.column(n).to_numpy() for n in tab.column_names}
+    return summary, series
+
+
+def plot_results(results_dir: Path, out: Path | None = None) -> list[Path]:
+    """Write the figures for one results directory; returns the paths written."""
+    plt = _plt()
+    summary, series = load(results_dir)
+    out = Path(out) if out else Path(results_dir) / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    title = summary["scenario_name"]
+    T1 = summary["scenario"]["controller"]["gains"].get("T1")
+    written = []
+
+    def grid(names, fname, ylabels, suptitle):
+        present = [n for n in names if any(n in s for s in series.values())]
+        if not present:
+            return
+        fig, axes = plt.subplots(len(present), 1, figsize=(8, 2.2 * len(present)), sharex=True, squeeze=False)
+        for ax, name in zip(axes[:, 0], present):
+            for plant, s in series.items():
+                if name in s:
+                    ax.plot(s["t"], s[name], color=COLOURS.get(plant), lw=1.0, label=plant)
+            t_end = max(float(s["t"][-1]) for s in series.values() if len(s["t"]))
+            if T1 is not None and T1 <= t_end:
+                ax.axvline(T1, color="0.5", ls="--", lw=0.8)
+            ax.set_ylabel(ylabels.get(name, name))
+            ax.grid(alpha=0.3)
+        axes[0, 0].legend(loc="upper right", fontsize=8)
+        axes[-1, 0].set_xlabel("t [s]")
+        fig.suptitle(f"{title}: {suptitle}" + (" (dashed: T1)" if T1 is not None else ""))
+        fig.tight_layout()
+        path = out / fname
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+
+    grid(["x", "y", "theta"], "states.png", {"x": "x [m]", "y": "y [m]", "theta": "theta [rad]"}, "states")
+    grid(["u0", "u1"], "inputs.png", {}, "control inputs")
+    grid(["d0_hat", "d1_hat", "d2_hat"], "estimates.png", {}, "adaptive estimates")
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for plant, s in series.items():
+        ax.plot(s["x"], s["y"], color=COLOURS.get(plant), label=plant)
+        ax.plot(s["x"][:1], s["y"][:1], "o", color=COLOURS.get(plant))
+    ax.plot([0], [0], "r*", ms=12, label="target")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(f"{title}: path")
+    fig.tight_layout()
+    fig.savefig(out / "xy.png", dpi=110)
+    plt.close(fig)
+    written.append(out / "xy.png")
+
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    for plant, s in series.items():
+        ax.plot(s["x"], s["y"], s["theta"], color=COLOURS.get(plant), label=plant)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("theta [rad]")
+    ax.legend()
+    ax.set_title(f"{title}: (x, y, theta)")
+    fig.tight_layout()
+    fig.savefig(out / "xyz3d.png", dpi=110)
+    plt.close(fig)
+    written.append(out / "xyz3d.png")
+
+    if "ideal" in series and "mujoco" in series:
+        a, b = series["ideal"], series["mujoco"]
+        n = min(len(a["t"]), len(b["t"]))
+        fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+        axes[0].plot(a["t"][:n], np.hypot(a["x"][:n] - b["x"][:n], a["y"][:n] - b["y"][:n]), color="k")
+        axes[0].set_ylabel("position deviation [m]")
+        axes[1].plot(a["t"][:n], a["theta"][:n], color=COLOURS["ideal"], label="ideal")
+        axes[1].plot(b["t"][:n], b["theta"][:n], color=COLOURS["mujoco"], label="mujoco")
+        axes[1].set_ylabel("theta [rad]")
+        axes[1].set_xlabel("t [s]")
+        axes[1].legend()
+        for ax in axes:
+            ax.grid(alpha=0.3)
+        fig.suptitle(f"{title}: ideal vs physics")
+        fig.tight_layout()
+        fig.savefig(out / "overlay.png", dpi=110)
+        plt.close(fig)
+        written.append(out / "overlay.png")
+    return written
