@@ -99,19 +99,26 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
         data = np.concatenate(blocks)[:n_rows]
     else:
         data = np.array(rows, dtype=float).reshape(n_rows, len(names))
-    columns = {name: data[:, i].copy() for i, name in enumerate(names)}
-    if failure is not None and n_rows:
-        # the last good state is the one at the last logged row
-        last = data[-1]
-        zf, memf = tuple(last[1:4]), tuple(last[6 + len(controller.signal_names) :])
-        tf = float(last[0])
-    else:
+    if failure is None or not n_rows:
         zf, memf, tf = z, mem, n_steps * dt
+    else:
+        zf, memf, tf = None, None, None  # the last logged row holds the last good state
+    plant_cols = plant.columns(data[:, 1:4], 0, n_rows)
+    return _assemble(controller, plant, names, data, plant_cols, failure, dt, n_steps, zf, memf, tf)
+
+
+def _assemble(controller, plant, names, data, plant_cols, failure, dt, n_steps, zf=None, memf=None, tf=None) -> Trajectory:
+    """A :class:`Trajectory` from logged rows ``data`` (n_rows, ncol); ``zf, memf, tf`` give the
+    state after the last step, or ``None`` to take the last row (a failed run)."""
+    columns = {name: data[:, i].copy() for i, name in enumerate(names)}
+    if zf is None:
+        last = data[-1]
+        zf, memf, tf = tuple(last[1:4]), tuple(last[6 + len(controller.signal_names) :]), float(last[0])
     final = {"t": float(tf), "z0": float(zf[0]), "z1": float(zf[1]), "z2": float(zf[2])}
     final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
-    zs = np.vstack([data[:, 1:4], np.array(zf, dtype=float)[None, :]]) if n_rows else np.array([zf], dtype=float)
-    columns.update(plant.columns(data[:, 1:4], 0, n_rows))
-    final.update(_final_pose(plant, zs))
+    columns.update(plant_cols)
+    zlast = np.array(zf, dtype=float)
+    final.update(_final_pose(plant, zlast))
     return Trajectory(
         columns,
         final,
@@ -136,11 +143,12 @@ def _emit(observer, rows, start, stop, names, plant, blocks) -> int:
     return stop
 
 
-def _final_pose(plant, zs) -> dict[str, float]:
+def _final_pose(plant, zlast) -> dict[str, float]:
+    """Final (x, y, theta): the plant's own (physics) or from the last chained state (ideal)."""
     final_pose = getattr(plant, "final_pose", None)
     if final_pose is not None:
         return final_pose()
-    return {"x": float(zs[-1, 0]), "y": float(zs[-1, 1]), "theta": float(np.arctan(zs[-1, 2]))}
+    return {"x": float(zlast[0]), "y": float(zlast[1]), "theta": float(np.arctan(zlast[2]))}
 
 
 def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajectory]:
@@ -191,30 +199,12 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
     for b in range(B):
         n_rows = int(rows_of[b])
         data = log[:n_rows, :, b]
-        cols = {name: data[:, i].copy() for i, name in enumerate(names)}
         if failures[b] is None:
             zf = tuple(float(v[b]) for v in final_z)
             memf = tuple(float(m[b]) for m in mem)
             tf = n_steps * dt
         else:
-            last = data[-1]
-            zf, memf, tf = tuple(last[1:4]), tuple(last[6 + n_sig :]), float(last[0])
-        final = {"t": float(tf), "z0": float(zf[0]), "z1": float(zf[1]), "z2": float(zf[2])}
-        final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
-        zs = np.vstack([data[:, 1:4], np.array(zf, dtype=float)[None, :]])
-        cols.update(plant.columns(data[:, 1:4], 0, n_rows, b))
-        final.update({"x": float(zs[-1, 0]), "y": float(zs[-1, 1]), "theta": float(np.arctan(zs[-1, 2]))})
-        out.append(
-            Trajectory(
-                cols,
-                final,
-                failures[b],
-                dt,
-                n_steps,
-                controller=controller.name,
-                plant=plant.name,
-                signal_names=controller.signal_names,
-                memory_names=controller.memory_names,
-            )
-        )
+            zf = memf = tf = None
+        plant_cols = plant.columns(data[:, 1:4], 0, n_rows, b)
+        out.append(_assemble(controller, plant, names, data, plant_cols, failures[b], dt, n_steps, zf, memf, tf))
     return out

@@ -8,10 +8,10 @@ import mujoco
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from helpers import ConstantInput as Hold
 
 from ftctrl import cli, runner, scenario
 from ftctrl.config import ConfigError
-from ftctrl.controllers.base import Controller
 from ftctrl.disturbances import PRESETS, Constant, Disturbance, Sin
 from ftctrl.loop import simulate
 from ftctrl.plants.ideal import IdealPlant
@@ -22,21 +22,6 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENES = sorted(ROOT.glob("models/**/scene.xml"))
 TINY = ROOT / "tests" / "data" / "tiny_bot" / "scene.xml"
 DT = 1e-3
-
-
-class Hold(Controller):
-    """Constant chained inputs (test helper)."""
-
-    name = "hold_test"
-    Gains = dict
-    presets = {"paper": {}}
-
-    def __init__(self, u0, u1):
-        self.gains = {}
-        self.u = (u0, u1)
-
-    def law(self, t, z0, z1, z2, memory, dt, ops):
-        return self.u[0], self.u[1], memory, ()
 
 
 def physics(n, cfg=None, ic=(0.0, 0.0, 0.0), u=(0.3, 0.2), dist=None):

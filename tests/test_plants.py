@@ -4,25 +4,13 @@ import math
 
 import numpy as np
 import pytest
+from helpers import ConstantInput
 
 from ftctrl import controllers
 from ftctrl.controllers.base import Controller
 from ftctrl.disturbances import PRESETS, Constant, Disturbance
 from ftctrl.loop import simulate, simulate_batch
 from ftctrl.plants.ideal import IdealPlant, IdealPlantBatch
-
-
-class ConstantInput(Controller):
-    name = "const_test"
-    Gains = dict
-    presets = {"paper": {}}
-
-    def __init__(self, u0, u1):
-        self.gains = {}
-        self.u = (u0, u1)
-
-    def law(self, t, z0, z1, z2, memory, dt, ops):
-        return self.u[0], self.u[1], memory, ()
 
 
 @pytest.mark.parametrize("d0,d1", [(0.0, 0.0), (0.2, -0.1)])

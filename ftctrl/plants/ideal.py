@@ -77,7 +77,24 @@ def sample_disturbance(disturbance: Disturbance | list[Disturbance], dt: float, 
     return tuple(out)
 
 
-class IdealPlant(Plant):
+class _IdealBase:
+    """Settings shared by the single and the batched ideal plant."""
+
+    name = "ideal"
+
+    def _setup(self, model, dt, n_steps, theta_margin, state_limit):
+        if model not in ("chained", "unicycle"):
+            raise ValueError(f"unknown ideal model {model!r}")
+        self.model = model
+        self.dt = float(dt)
+        self.n_steps = int(n_steps)
+        self.theta_max = math.pi / 2 - theta_margin
+        self.z2_max = math.tan(self.theta_max)
+        self.state_limit = float(state_limit)
+        self.rhs = chained_rhs if model == "chained" else unicycle_rhs
+
+
+class IdealPlant(_IdealBase, Plant):
     """Kinematic plant (chained form or unicycle) for a single run (Python-float fast path).
 
     Args:
@@ -89,8 +106,6 @@ class IdealPlant(Plant):
         state_limit: fail when |x| or |y| exceeds it (m).
     """
 
-    name = "ideal"
-
     def __init__(
         self,
         model: Model,
@@ -101,16 +116,8 @@ class IdealPlant(Plant):
         theta_margin: float = 1e-3,
         state_limit: float = 1e6,
     ):
-        if model not in ("chained", "unicycle"):
-            raise ValueError(f"unknown ideal model {model!r}")
-        self.model = model
+        self._setup(model, dt, n_steps, theta_margin, state_limit)
         self.initial = tuple(float(v) for v in initial)
-        self.dt = float(dt)
-        self.n_steps = int(n_steps)
-        self.theta_max = math.pi / 2 - theta_margin
-        self.z2_max = math.tan(self.theta_max)
-        self.state_limit = float(state_limit)
-        self.rhs = chained_rhs if model == "chained" else unicycle_rhs
         at, mid, end = sample_disturbance(disturbance, dt, n_steps)
         self.D_at = at  # (D0, D1) at t_k, logged
         # lists of (D0, D1) pairs: indexing Python lists is the fast path for scalar runs
@@ -153,7 +160,7 @@ class IdealPlant(Plant):
         }
 
 
-class IdealPlantBatch:
+class IdealPlantBatch(_IdealBase):
     """Kinematic plant for a batch of runs: every state is an array of shape (batch,).
 
     Same arguments as :class:`IdealPlant`, but ``initial`` holds three arrays of shape (batch,)
@@ -162,18 +169,10 @@ class IdealPlantBatch:
     the caller decides what to do with them.
     """
 
-    name = "ideal"
-
     def __init__(self, model, initial, disturbance, dt, n_steps, theta_margin=1e-3, state_limit=1e6):
-        self.model = model
+        self._setup(model, dt, n_steps, theta_margin, state_limit)
         x, y, th = (np.asarray(v, dtype=float) for v in initial)
         self.batch = x.shape[0]
-        self.dt = float(dt)
-        self.n_steps = int(n_steps)
-        self.theta_max = math.pi / 2 - theta_margin
-        self.z2_max = math.tan(self.theta_max)
-        self.state_limit = float(state_limit)
-        self.rhs = chained_rhs if model == "chained" else unicycle_rhs
         self._initial = (x, y, np.tan(th) if model == "chained" else th)
         self.D_at, self.D_mid, self.D_end = sample_disturbance(disturbance, dt, n_steps)
         self.reset()
