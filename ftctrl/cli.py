@@ -124,7 +124,8 @@ def cmd_list(args) -> int:
     for name, path in bundled_scenarios().items():
         try:
             scn = scenario.load(path)
-            print(f"  {name:32s} {scn.controller.name}/{scn.controller.preset}, {scn.disturbance.preset}, {scn.description}")
+            desc = scn.description or "-"
+            print(f"  {name:32s} {scn.plant:6s} {scn.controller.name}/{scn.controller.preset}, {scn.disturbance.preset}: {desc}")
         except ConfigError as err:
             print(f"  {name:32s} INVALID: {err}")
     print("controllers and presets:")

@@ -151,31 +151,33 @@ def _final_pose(plant, zlast) -> dict[str, float]:
     return {"x": float(zlast[0]), "y": float(zlast[1]), "theta": float(np.arctan(zlast[2]))}
 
 
-def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajectory]:
-    """Run ``controller`` on a batched plant (e.g. :class:`~ftctrl.plants.ideal.IdealPlantBatch`).
-
-    All members share the time grid; each fails independently (its state is then frozen and it
-    stops being logged). Returns one :class:`Trajectory` per member, equal to what
-    :func:`simulate` gives for that member alone (the tests check this).
-    """
+def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, flush):
+    """The batched sampled-data loop. Rows are written into a (block_rows, ncol, batch) buffer
+    that ``flush(k0, rows, alive)`` receives whenever it fills (and at the end); ``alive``
+    (rows, batch) marks the members that were running at each row."""
     dt = plant.dt
     B = plant.batch
     z = plant.reset()
     mem = tuple(np.full(B, m, dtype=float) for m in controller.initial_memory())
     n_sig, n_mem = len(controller.signal_names), len(controller.memory_names)
     ncol = 6 + n_sig + n_mem
-    log = np.full((n_steps, ncol, B), np.nan)
+    block_rows = max(1, min(block_rows, n_steps))
+    buf = np.empty((block_rows, ncol, B))
+    alive_buf = np.empty((block_rows, B), dtype=bool)
     alive = np.ones(B, dtype=bool)
     rows_of = np.full(B, n_steps, dtype=np.int64)
     failures: list[Failure | None] = [None] * B
-    final_z = None
+    k0 = 0
+    k = -1
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
             u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
             u0 = np.broadcast_to(u0, (B,))
             u1 = np.broadcast_to(u1, (B,))
-            row = log[k]
+            j = k - k0
+            row = buf[j]
+            alive_buf[j] = alive
             row[0] = t
             row[1], row[2], row[3] = z
             row[4], row[5] = u0, u1
@@ -191,9 +193,29 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
                     rows_of[i] = k + 1
                 alive &= ~failed_now
             mem = tuple(np.where(alive, mn, mo) for mn, mo in zip(mem_next, mem))
+            if j == block_rows - 1:
+                flush(k0, buf[: j + 1], alive_buf[: j + 1])
+                k0 = k + 1
             if not alive.any():
                 break
-        final_z = z
+        if k0 <= k:  # rows k0 .. k written, not yet flushed
+            flush(k0, buf[: k - k0 + 1], alive_buf[: k - k0 + 1])
+    return z, mem, failures, rows_of
+
+
+def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajectory]:
+    """Run ``controller`` on a batched plant (e.g. :class:`~ftctrl.plants.ideal.IdealPlantBatch`).
+
+    All members share the time grid; each fails independently (its state is then frozen and it
+    stops being logged). Returns one :class:`Trajectory` per member, equal to what
+    :func:`simulate` gives for that member alone (the tests check this). Keeps the full log:
+    for many long runs use :func:`simulate_batch_metrics`.
+    """
+    dt = plant.dt
+    B = plant.batch
+    logs = []
+    final_z, mem, failures, rows_of = _batch_loop(controller, plant, n_steps, n_steps, lambda k0, r, a: logs.append(r))
+    log = logs[0] if logs else np.empty((0, 6, B))
     names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
     out = []
     for b in range(B):
@@ -207,4 +229,26 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
             zf = memf = tf = None
         plant_cols = plant.columns(data[:, 1:4], 0, n_rows, b)
         out.append(_assemble(controller, plant, names, data, plant_cols, failures[b], dt, n_steps, zf, memf, tf))
+    return out
+
+
+def simulate_batch_metrics(controller: Controller, plant, n_steps: int, metrics, block_rows: int = 1000) -> list[dict]:
+    """Like :func:`simulate_batch` but without a full log: rows stream into ``metrics``
+    (a :class:`ftctrl.metrics.BatchMetrics`) block by block, so thousands of long runs fit in
+    memory. Returns per member ``{"final": ..., "failure": Failure | None, "metrics": ...}``.
+    """
+    dt = plant.dt
+    final_z, mem, failures, rows_of = _batch_loop(controller, plant, n_steps, block_rows, metrics.update)
+    out = []
+    for b in range(plant.batch):
+        if failures[b] is None:
+            zf = tuple(float(v[b]) for v in final_z)
+            memf = tuple(float(m[b]) for m in mem)
+            tf = n_steps * dt
+        else:
+            zf, memf, tf = metrics.last_state(b)
+        final = {"t": float(tf), "z0": zf[0], "z1": zf[1], "z2": zf[2]}
+        final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
+        final.update({"x": zf[0], "y": zf[1], "theta": float(np.arctan(zf[2]))})
+        out.append({"final": final, "failure": failures[b], "metrics": metrics.result(b, final, failures[b] is not None)})
     return out

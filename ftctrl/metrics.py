@@ -7,6 +7,7 @@ exact for the held inputs.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -140,14 +141,34 @@ def compute(
 
 
 def _fixed_time(traj, controller, tolerance, d_bounds, settling) -> dict:
+    T1 = controller.switch_time
+    if T1 is None:
+        return {}
+    c = traj.columns
+    k = int(np.searchsorted(c["t"], T1, side="right"))  # first row after the switch
+    z_T1 = tuple(float(c[n][k]) for n in ("z0", "z1", "z2")) if k < traj.n_rows else None
+    if d_bounds is None or not all(math.isfinite(b) for b in d_bounds):
+        d_bounds = (
+            float(np.max(np.abs(c["D0"]))) if traj.n_rows else 0.0,
+            float(np.max(np.abs(c["D1"]))) if traj.n_rows else 0.0,
+        )
+    return fixed_time_metrics(controller, z_T1, tolerance, d_bounds, settling)
+
+
+@functools.lru_cache(maxsize=256)
+def _worst_case_bound(terms, k_sign, d0_bar) -> float:
+    return theory.comparison_bound(terms, k_sign, d0_bar)
+
+
+def fixed_time_metrics(controller, z_T1, tolerance, d_bounds, settling) -> dict:
+    """The fixed-time keys of :func:`compute` from the chained state at the first row after T1
+    (``z_T1``, or ``None`` if the run ended before it) and the disturbance bounds."""
     out: dict[str, float | None | bool] = {}
     T1 = controller.switch_time
     if T1 is None:
         return out
-    c = traj.columns
-    k = int(np.searchsorted(c["t"], T1, side="right"))  # first row after the switch
-    if k < traj.n_rows:
-        z0_T1, z1_T1, z2_T1 = (float(c[n][k]) for n in ("z0", "z1", "z2"))
+    if z_T1 is not None:
+        z0_T1, z1_T1, z2_T1 = z_T1
         out["z12_at_T1"] = max(abs(z1_T1), abs(z2_T1))
     else:
         z0_T1 = None
@@ -156,14 +177,10 @@ def _fixed_time(traj, controller, tolerance, d_bounds, settling) -> dict:
     if comp is None or not controller.claims_fixed_time:
         return out
     terms, k_sign = comp
-    if d_bounds is None or not all(math.isfinite(b) for b in d_bounds):
-        d0_bar = float(np.max(np.abs(c["D0"]))) if traj.n_rows else 0.0
-        d1_bar = float(np.max(np.abs(c["D1"]))) if traj.n_rows else 0.0
-    else:
-        d0_bar, d1_bar = d_bounds
+    d0_bar, d1_bar = d_bounds
     out["d0_bar"] = d0_bar
     out["d1_bar"] = d1_bar
-    bound = theory.comparison_bound(terms, k_sign, d0_bar)
+    bound = _worst_case_bound(tuple(terms), k_sign, d0_bar)
     out["fixed_time_bound"] = _none_if_nan(T1 + bound)
     if z0_T1 is not None:
         out["fixed_time_bound_from_state"] = _none_if_nan(T1 + theory.comparison_bound(terms, k_sign, d0_bar, abs(z0_T1)))
@@ -180,3 +197,134 @@ def _fixed_time(traj, controller, tolerance, d_bounds, settling) -> dict:
     fb = out["fixed_time_bound"]
     out["settling_over_bound"] = (settling / fb) if (settling is not None and fb) else None
     return out
+
+
+class BatchMetrics:
+    """Streaming form of :func:`compute` for a batch of ideal runs, without a full log.
+
+    :func:`ftctrl.loop.simulate_batch` (``record=False``) feeds it blocks of rows, shape
+    (rows, columns, batch), with a mask of the members alive at each row; :meth:`result` gives,
+    per member, the same dict as :func:`compute` on that member's trajectory (tests check it).
+    """
+
+    def __init__(self, batch, names, dt, n_steps, tolerance=0.01, sigma_tolerance=0.01, controller=None, d_bounds=None):
+        self.B, self.dt, self.n_steps = batch, dt, n_steps
+        self.col = {n: i for i, n in enumerate(names)}
+        self.tol, self.sig_tol = tolerance, sigma_tolerance
+        self.controller, self.d_bounds = controller, d_bounds
+        B = batch
+        self.last_out = {k: np.full(B, -1, dtype=np.int64) for k in ("all", "x", "y", "theta")}
+        self.has_sigma = "sigma" in self.col
+        self.sig_last_def = np.full(B, -1, dtype=np.int64)
+        self.sig_last_out = np.full(B, -1, dtype=np.int64)
+        zero = np.zeros(B)
+        self.sums = {k: zero.copy() for k in ("a", "a2", "ta", "e0", "e1", "tv0", "tv1")}
+        self.peak0, self.peak1 = zero.copy(), zero.copy()
+        self.prev_u = None
+        self.rows = np.zeros(B, dtype=np.int64)
+        self.memory_names = tuple(controller.memory_names) if controller is not None else ()
+        self.last_row = np.full((4 + len(self.memory_names), B), np.nan)
+        T1 = controller.switch_time if controller is not None else None
+        self.k_T1 = int(np.searchsorted(np.arange(n_steps) * dt, T1, side="right")) if T1 is not None else None
+        self.z_T1 = np.full((3, B), np.nan)
+
+    def update(self, k0: int, block: np.ndarray, alive: np.ndarray) -> None:
+        """Rows k0 .. k0 + len(block) - 1; ``alive`` (rows, batch) marks rows that exist."""
+        c = self.col
+        n = block.shape[0]
+        z0, z1, z2 = block[:, c["z0"]], block[:, c["z1"]], block[:, c["z2"]]
+        th = np.arctan(z2)
+        ax, ay, ath = np.abs(z0), np.abs(z1), np.abs(th)
+        e = np.maximum(np.maximum(ax, ay), ath)
+        idx = (k0 + np.arange(n))[:, None]
+        for key, v in (("all", e), ("x", ax), ("y", ay), ("theta", ath)):
+            out = alive & ~(v <= self.tol)
+            cand = np.where(out, idx, -1).max(axis=0)
+            self.last_out[key] = np.maximum(self.last_out[key], cand)
+        if self.has_sigma:
+            s = block[:, c["sigma"]]
+            defined = alive & np.isfinite(s)
+            self.sig_last_def = np.maximum(self.sig_last_def, np.where(defined, idx, -1).max(axis=0))
+            outside = alive & ~(np.abs(s) <= self.sig_tol) & (idx <= np.maximum(self.sig_last_def, -1)[None, :])
+            self.sig_last_out = np.maximum(self.sig_last_out, np.where(outside, idx, -1).max(axis=0))
+        t = block[:, c["t"]]
+        w = alive.astype(float)
+        a = (ax + ay + ath) * w
+        sm = self.sums
+        sm["a"] += np.nansum(a, axis=0)
+        sm["a2"] += np.nansum((z0**2 + z1**2 + th**2) * w, axis=0)
+        sm["ta"] += np.nansum(t * a, axis=0)
+        u0, u1 = block[:, c["u0"]], block[:, c["u1"]]
+        sm["e0"] += np.nansum(u0**2 * w, axis=0)
+        sm["e1"] += np.nansum(u1**2 * w, axis=0)
+        self.peak0 = np.maximum(self.peak0, np.nanmax(np.where(alive, np.abs(u0), 0.0), axis=0))
+        self.peak1 = np.maximum(self.peak1, np.nanmax(np.where(alive, np.abs(u1), 0.0), axis=0))
+        for key, u in (("tv0", u0), ("tv1", u1)):
+            prev = self.prev_u[key] if self.prev_u is not None else None
+            seq = np.vstack([prev[None, :], u]) if prev is not None else u
+            wa = np.vstack([self.prev_alive[None, :], alive]) if prev is not None else alive
+            d = np.abs(np.diff(seq, axis=0)) * (wa[1:] & wa[:-1])
+            sm[key] += np.nansum(d, axis=0)
+        self.prev_u = {"tv0": u0[-1].copy(), "tv1": u1[-1].copy()}
+        self.prev_alive = alive[-1].copy()
+        self.rows += alive.sum(axis=0)
+        # last logged row of every member still in this block: its state is the last good one
+        last = np.where(alive, idx, -1).max(axis=0)
+        hit = last >= 0
+        if hit.any():
+            r = (last - k0)[hit]
+            cols = np.flatnonzero(hit)
+            mem_cols = [c[m] for m in self.memory_names]
+            self.last_row[0, hit] = block[r, c["t"], cols]
+            self.last_row[1, hit] = z0[r, cols]
+            self.last_row[2, hit] = z1[r, cols]
+            self.last_row[3, hit] = z2[r, cols]
+            for i, mc in enumerate(mem_cols):
+                self.last_row[4 + i, hit] = block[r, mc, cols]
+        if self.k_T1 is not None and k0 <= self.k_T1 < k0 + n:
+            r = self.k_T1 - k0
+            self.z_T1 = np.where(alive[r], np.stack([z0[r], z1[r], z2[r]]), np.nan)
+
+    def last_state(self, b: int):
+        """``(z, memory, t)`` at the last logged row of member ``b`` (for a failed member)."""
+        v = self.last_row[:, b]
+        return (float(v[1]), float(v[2]), float(v[3])), tuple(float(x) for x in v[4:]), float(v[0])
+
+    def result(self, b: int, final: dict, failed: bool) -> dict:
+        """Metrics of member ``b``; ``final`` holds its final state (``t, z0, z1, z2, ...``)."""
+        dt = self.dt
+        n = int(self.rows[b])
+        ok = not failed
+        fx, fy, fth = abs(final["z0"]), abs(final["z1"]), abs(math.atan(final["z2"]))
+        fe = {"all": max(fx, fy, fth), "x": fx, "y": fy, "theta": fth}
+
+        def settle(key):
+            if not ok or not (fe[key] <= self.tol):
+                return None
+            j = int(self.last_out[key][b])
+            return 0.0 if j < 0 else (j + 1) * dt
+
+        m: dict[str, float | None | bool] = {"settling_time": settle("all")}
+        for key in ("x", "y", "theta"):
+            m[f"settling_time_{key}"] = settle(key)
+        if self.has_sigma:
+            ld, lo = int(self.sig_last_def[b]), int(self.sig_last_out[b])
+            m["sigma_reaching_time"] = None if (ld < 0 or lo == ld) else (0.0 if lo < 0 else (lo + 1) * dt)
+        sm = self.sums
+        m["iae"] = float(sm["a"][b] * dt)
+        m["ise"] = float(sm["a2"][b] * dt)
+        m["itae"] = float(sm["ta"][b] * dt)
+        m["energy_u0"] = float(sm["e0"][b] * dt)
+        m["energy_u1"] = float(sm["e1"][b] * dt)
+        m["energy"] = m["energy_u0"] + m["energy_u1"]
+        m["peak_u0"] = float(self.peak0[b]) if n else None
+        m["peak_u1"] = float(self.peak1[b]) if n else None
+        duration = n * dt
+        m["tv_u0"] = float(sm["tv0"][b] / duration) if n > 1 else 0.0
+        m["tv_u1"] = float(sm["tv1"][b] / duration) if n > 1 else 0.0
+        m["duration_simulated"] = float(final["t"])
+        if self.controller is not None:
+            zt = self.z_T1[:, b]
+            z_T1 = tuple(float(v) for v in zt) if np.all(np.isfinite(zt)) and self.k_T1 is not None and self.k_T1 < n else None
+            m.update(fixed_time_metrics(self.controller, z_T1, self.tol, self.d_bounds, m["settling_time"]))
+        return m

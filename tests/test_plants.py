@@ -119,6 +119,8 @@ def test_blow_up_is_a_failed_run():
 @pytest.mark.parametrize("model", ["chained", "unicycle"])
 @pytest.mark.parametrize("name", ["anftsmc", "defoort2016"])
 def test_batched_loop_equals_single_runs(model, name):
+    # 3 s < T1: before the switch every law is continuous enough for bitwise-level agreement;
+    # after T1, sign() chattering amplifies ulp differences (see the streaming-metrics test)
     c = controllers.get(name)()
     ics = [(1.0, 1.0, 0.46), (10.0, -5.0, 1.2), (0.0, 0.0, 0.0), (-3.0, 0.2, -0.5)]
     n, dt = 3000, 1e-3
@@ -146,3 +148,47 @@ def test_batched_member_failure_is_isolated():
     single = simulate(PerMember(0, 0), IdealPlant("chained", ics[1], PRESETS["none"], dt, n), n)
     assert single.failure.t == pytest.approx(out[1].failure.t)
     assert out[1].failure.t == pytest.approx((math.tan(math.pi / 2 - 1e-3) - math.tan(1.5)) / 300.0, abs=dt)
+
+
+def test_written_out_chained_rk4_equals_generic_rk4():
+    from ftctrl.mathops import SCALAR
+    from ftctrl.plants.ideal import chained_rhs, rk4, rk4_chained
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        s = tuple(rng.normal(size=3) * 3)
+        u0, u1, h = rng.normal(), rng.normal(), 10 ** rng.uniform(-5, -1)
+        da, dm, db = (tuple(rng.normal(size=2)) for _ in range(3))
+        a = rk4(chained_rhs, s, h, u0, u1, da, dm, db, SCALAR)
+        b = rk4_chained(s, h, u0, u1, da, dm, db)
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-14)
+
+
+@pytest.mark.parametrize("name", ["anftsmc", "nftsmc", "defoort2016"])
+def test_streaming_batch_metrics_equal_single_run_metrics(name):
+    from ftctrl import metrics
+    from ftctrl.loop import simulate_batch_metrics
+
+    c = controllers.get(name)()
+    ics = [(10.0, 10.0, 0.46), (1.0, 1.0, 0.46), (0.0, 0.0, 0.0), (-3.0, 0.2, -0.5), (100.0, 100.0, 0.46)]
+    n, dt = 7000, 1e-3  # past T1 = 4 s; the last member fails (singularity) in the first steps
+    dist = PRESETS["case1"]
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *c.signal_names, *c.memory_names)
+    acc = metrics.BatchMetrics(len(ics), names, dt, n, 0.01, 0.01, c, dist.bounds())
+    out = simulate_batch_metrics(c, IdealPlantBatch("chained", list(zip(*ics)), dist, dt, n), n, acc, block_rows=333)
+    # reference: the full-log batched trajectories (after T1 the sign-switching laws chatter, and
+    # ulp-level differences between numpy's and Python's pow flip sign decisions, so the scalar
+    # path agrees with the batched one only to the chattering amplitude there)
+    full = simulate_batch(c, IdealPlantBatch("chained", list(zip(*ics)), dist, dt, n), n)
+    for ic, res, s in zip(ics, out, full):
+        ref = metrics.compute(s, 0.01, 0.01, c, dist.bounds())
+        assert (res["failure"] is None) == s.ok
+        assert set(res["metrics"]) == set(ref)
+        for k, v in ref.items():
+            got = res["metrics"][k]
+            if v is None or isinstance(v, bool):
+                assert got == v, (ic, k)
+            else:
+                assert got == pytest.approx(v, rel=1e-9, abs=1e-12), (ic, k)
+        for k, v in s.final.items():
+            assert res["final"][k] == pytest.approx(v, rel=1e-12, abs=1e-12), (ic, k)

@@ -58,6 +58,20 @@ def rk4(f, s, h, u0, u1, da, dm, db, ops: Ops):
     )
 
 
+def rk4_chained(s, h, u0, u1, da, dm, db):
+    """Classical RK4 on (9), written out: (9) does not depend on z0, z1 and is linear in z2, so
+    the four stages collapse to a few products (same result as :func:`rk4` up to rounding).
+    Works on floats and arrays alike (no math functions)."""
+    k1_2 = u1 + da[1]
+    k2_2 = u1 + dm[1]  # = k3_2: the z2 rate does not depend on the state
+    h6 = h / 6.0
+    return (
+        s[0] + h6 * (6.0 * u0 + da[0] + 4.0 * dm[0] + db[0]),
+        s[1] + h6 * u0 * (6.0 * s[2] + h * (k1_2 + 2.0 * k2_2)),
+        s[2] + h6 * (k1_2 + 4.0 * k2_2 + u1 + db[1]),
+    )
+
+
 def sample_disturbance(disturbance: Disturbance | list[Disturbance], dt: float, n_steps: int):
     """Disturbance at the RK4 stage times of every hold.
 
@@ -138,7 +152,10 @@ class IdealPlant(_IdealBase, Plant):
         return s if self.model == "chained" else (s[0], s[1], math.tan(s[2]))
 
     def step(self, k, u0, u1):
-        s = rk4(self.rhs, self._s, self.dt, u0, u1, self._da[k], self._dm[k], self._db[k], SCALAR)
+        if self.model == "chained":
+            s = rk4_chained(self._s, self.dt, u0, u1, self._da[k], self._dm[k], self._db[k])
+        else:
+            s = rk4(self.rhs, self._s, self.dt, u0, u1, self._da[k], self._dm[k], self._db[k], SCALAR)
         lim = self.state_limit
         if self.model == "chained":
             ok = abs(s[0]) <= lim and abs(s[1]) <= lim and abs(s[2]) <= self.z2_max
@@ -190,7 +207,10 @@ class IdealPlantBatch(_IdealBase):
         da = (self.D_at[0][k], self.D_at[1][k])
         dm = (self.D_mid[0][k], self.D_mid[1][k])
         db = (self.D_end[0][k], self.D_end[1][k])
-        s = rk4(self.rhs, self._s, self.dt, u0, u1, da, dm, db, ARRAY)
+        if self.model == "chained":
+            s = rk4_chained(self._s, self.dt, u0, u1, da, dm, db)
+        else:
+            s = rk4(self.rhs, self._s, self.dt, u0, u1, da, dm, db, ARRAY)
         lim = self.state_limit
         amax = self.z2_max if self.model == "chained" else self.theta_max
         ok = (np.abs(s[0]) <= lim) & (np.abs(s[1]) <= lim) & (np.abs(s[2]) <= amax)
