@@ -190,6 +190,17 @@ def cmd_plot(args) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args) -> int:
+    from . import sweep as sweep_mod
+
+    sw = sweep_mod.load(args.sweep)
+    out = Path(args.out) if args.out else Path("results") / sw.name
+    counts = sweep_mod.execute(sw, out, args.executor, args.workers, args.scheduler)
+    print(f"sweep {sw.name}: {counts['total']} runs ({counts['skipped']} already done), {counts['failed_runs']} newly failed")
+    print(f"wrote {out}/results.parquet ({counts['rows']} rows)")
+    return EXIT_OK
+
+
 def cmd_report(args) -> int:
     from . import report
 
@@ -229,6 +240,14 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("keys", help="every scenario key with its type, default and meaning")
     sp.add_argument("--markdown", action="store_true", help="Markdown (docs/scenarios.md)")
     sp.set_defaults(func=cmd_keys)
+
+    sp = sub.add_parser("sweep", help="many runs over axes; resumable results.parquet")
+    sp.add_argument("sweep", help="sweep YAML file")
+    sp.add_argument("--out", help="results directory (default results/<sweep name>); rerun to resume")
+    sp.add_argument("--executor", choices=["local", "dask"], default="local")
+    sp.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster on loopback)")
+    sp.add_argument("--workers", type=int, default=1, help="worker processes (local: a process pool)")
+    sp.set_defaults(func=cmd_sweep)
 
     sp = sub.add_parser("plot", help="PNG figures from a results directory (needs matplotlib)")
     sp.add_argument("results", help="results directory written by ftctrl run")

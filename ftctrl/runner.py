@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import metrics
-from .loop import Trajectory, simulate, simulate_batch
+from .loop import Trajectory, simulate, simulate_batch, simulate_batch_metrics
 from .plants.ideal import IdealPlant, IdealPlantBatch
 from .scenario import Scenario
 
@@ -59,6 +59,34 @@ def run_ideal_batch(scn: Scenario, initials) -> list[Run]:
         state_limit=scn.failure.state_limit,
     )
     return [Run("ideal", tr, _metrics(scn, tr, controller)) for tr in simulate_batch(controller, plant, scn.n_steps)]
+
+
+def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = 1000) -> list[dict]:
+    """Metrics and final states of ``scn`` from several initial poses, batched, without a full log.
+
+    Returns per member ``{"final", "failure", "metrics"}``, the metrics equal to
+    :func:`run_ideal`'s for the same batched trajectory (:class:`ftctrl.metrics.BatchMetrics`).
+    """
+    controller = scn.controller.build()
+    xs, ys, ths = zip(*initials)
+    dist = scn.disturbance.build()
+    plant = IdealPlantBatch(
+        scn.ideal.model,
+        (xs, ys, ths),
+        dist,
+        scn.control_dt,
+        scn.n_steps,
+        theta_margin=scn.failure.theta_margin,
+        state_limit=scn.failure.state_limit,
+    )
+    bounds = dist.bounds()
+    if not all(math.isfinite(b) for b in bounds):  # unbounded terms (noise): the sampled maximum
+        bounds = (float(np.max(np.abs(plant.D_at[0]))), float(np.max(np.abs(plant.D_at[1]))))
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
+    acc = metrics.BatchMetrics(
+        plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller, bounds
+    )
+    return simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
 
 
 def _metrics(scn: Scenario, traj: Trajectory, controller) -> dict:

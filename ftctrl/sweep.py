@@ -1,0 +1,499 @@
+"""Sweeps: many runs of one base scenario over axes, with resumable, atomic results.
+
+A sweep file (YAML, loaded like a scenario, strictly)::
+
+    name: fixed_time
+    base: paper_case1_anftsmc        # a bundled scenario name or a path (relative to this file)
+    set: {duration: 12.0}             # optional: dotted keys applied to every run
+    plant: ideal                      # optional: override the base scenario's plant
+    batch: 256                        # optional: max members of one batched ideal run
+    timeseries: false                 # optional: also write each run's time series (parquet)
+    axes:                             # the runs are the product of the axes
+      - grid: {controller.name: [anftsmc, defoort2016], disturbance.preset: [case1, case2]}
+      - list: [{initial.x: 1.0}, {initial.x: 2.0}]
+      - random: {n: 20, seed: 1, keys: {mujoco.friction: {uniform: [0.2, 1.0]}}}
+      - initial: {radius: {logspace: [-2, 2, 9]}, directions: 8, seed: 3, theta: [-1.2, 1.2]}
+
+``random`` draws each key independently from ``uniform: [lo, hi]``, ``loguniform: [lo, hi]``,
+``normal: [mean, std]`` or ``choice: [...]``; ``initial`` places the robot at radius r (a list, or
+``logspace: [e0, e1, n]`` for 10^e0 ... 10^e1) in ``directions`` seeded random directions, with
+theta uniform in the given range, and labels the rows ``initial.radius`` / ``initial.direction``.
+
+Results in DIR: ``runs/<run_id>.json`` per run (written atomically as runs finish; a rerun with
+the same DIR skips runs already there with the same scenario hash), ``results.parquet`` (one row
+per run and plant: run id, axis values, scenario hash, status, failure, every metric, final
+state; rewritten atomically) and ``sweep.json`` (the sweep, its expansion and versions).
+
+Runs that differ only in their initial pose on the ideal plant are batched (one vectorised loop
+over the members, metrics streamed without a full log); all others run one by one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import scenario as scenario_mod
+from .config import ConfigError
+
+SWEEP_KEYS = {"name", "base", "set", "plant", "batch", "timeseries", "axes", "description"}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One member of a sweep: its overrides (dotted key -> value) and the labels for its row."""
+
+    index: int
+    run_id: str
+    overrides: dict = field(hash=False)
+    labels: dict = field(hash=False)
+    scenario: dict = field(hash=False)  # the resolved scenario (plain data)
+    scenario_hash: str = ""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    source: str
+    base_path: str
+    runs: tuple
+    plant: str | None
+    batch: int
+    timeseries: bool
+    spec: dict = field(hash=False)
+
+
+def _values_axis(source, i, kind, body) -> list[tuple[dict, dict]]:
+    """[(overrides, labels), ...] for one axis."""
+    key = f"axes.{i}.{kind}"
+    if kind == "grid":
+        if not isinstance(body, dict) or not body:
+            raise ConfigError(key, "a mapping of dotted keys to lists of values", body, source=source)
+        names = list(body)
+        lists = []
+        for k in names:
+            v = body[k]
+            if not isinstance(v, list) or not v:
+                raise ConfigError(f"{key}.{k}", "a non-empty list of values", v, source=source)
+            lists.append(v)
+        return [(dict(zip(names, combo)), dict(zip(names, combo))) for combo in itertools.product(*lists)]
+    if kind == "list":
+        if not isinstance(body, list) or not body or not all(isinstance(x, dict) for x in body):
+            raise ConfigError(key, "a non-empty list of mappings (dotted key: value)", body, source=source)
+        return [(dict(x), dict(x)) for x in body]
+    if kind == "random":
+        if not isinstance(body, dict):
+            raise ConfigError(key, "a mapping with n, seed and keys", body, source=source)
+        extra = set(body) - {"n", "seed", "keys"}
+        if extra:
+            raise ConfigError(f"{key}.{sorted(extra)[0]}", "!unknown key (valid keys: keys, n, seed)", source=source)
+        n, seed, keys = body.get("n"), body.get("seed", 0), body.get("keys")
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ConfigError(f"{key}.n", "an integer >= 1", n, source=source)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ConfigError(f"{key}.seed", "an integer >= 0", seed, source=source)
+        if not isinstance(keys, dict) or not keys:
+            raise ConfigError(f"{key}.keys", "a mapping of dotted keys to distributions", keys, source=source)
+        rng = np.random.default_rng(seed)
+        draws = {k: _draw(rng, dist, n, f"{key}.keys.{k}", source) for k, dist in keys.items()}
+        return [({k: draws[k][j] for k in keys}, {k: draws[k][j] for k in keys}) for j in range(n)]
+    if kind == "initial":
+        return _initial_axis(source, key, body)
+    raise ConfigError(f"axes.{i}", "a mapping with one of grid, list, random, initial", kind, source=source)
+
+
+def _draw(rng, dist, n, key, source):
+    if not isinstance(dist, dict) or len(dist) != 1:
+        raise ConfigError(key, "one of {uniform: [lo, hi]}, {loguniform: [lo, hi]}, {normal: [mean, std]}, {choice: [...]}",
+                          dist, source=source)  # fmt: skip
+    ((kind, args),) = dist.items()
+    if kind == "choice":
+        if not isinstance(args, list) or not args:
+            raise ConfigError(f"{key}.choice", "a non-empty list", args, source=source)
+        return [args[int(j)] for j in rng.integers(0, len(args), n)]
+    if not (isinstance(args, list) and len(args) == 2 and all(isinstance(a, (int, float)) and not isinstance(a, bool)
+                                                              for a in args)):  # fmt: skip
+        raise ConfigError(f"{key}.{kind}", "a list of two numbers", args, source=source)
+    a, b = float(args[0]), float(args[1])
+    if kind == "uniform":
+        return rng.uniform(a, b, n).tolist()
+    if kind == "loguniform":
+        if not (0 < a < b):
+            raise ConfigError(f"{key}.loguniform", "[lo, hi] with 0 < lo < hi", args, source=source)
+        return np.exp(rng.uniform(math.log(a), math.log(b), n)).tolist()
+    if kind == "normal":
+        return rng.normal(a, b, n).tolist()
+    raise ConfigError(key, "one of uniform, loguniform, normal, choice", kind, source=source)
+
+
+def _initial_axis(source, key, body):
+    if not isinstance(body, dict):
+        raise ConfigError(key, "a mapping with radius, directions, seed, theta", body, source=source)
+    extra = set(body) - {"radius", "directions", "seed", "theta"}
+    if extra:
+        raise ConfigError(f"{key}.{sorted(extra)[0]}", "!unknown key (valid keys: directions, radius, seed, theta)",
+                          source=source)  # fmt: skip
+    radius = body.get("radius")
+    if isinstance(radius, dict) and set(radius) == {"logspace"}:
+        ls = radius["logspace"]
+        if not (isinstance(ls, list) and len(ls) == 3 and isinstance(ls[2], int) and ls[2] >= 1):
+            raise ConfigError(f"{key}.radius.logspace", "[first exponent, last exponent, count]", ls, source=source)
+        radii = np.logspace(float(ls[0]), float(ls[1]), int(ls[2])).tolist()
+    elif isinstance(radius, list) and radius and all(isinstance(r, (int, float)) and r > 0 for r in radius):
+        radii = [float(r) for r in radius]
+    else:
+        raise ConfigError(f"{key}.radius", "a list of positive numbers or {logspace: [e0, e1, n]}", radius, source=source)
+    nd, seed = body.get("directions", 1), body.get("seed", 0)
+    if isinstance(nd, bool) or not isinstance(nd, int) or nd < 1:
+        raise ConfigError(f"{key}.directions", "an integer >= 1", nd, source=source)
+    theta = body.get("theta", [0.0, 0.0])
+    if not (isinstance(theta, list) and len(theta) == 2 and all(abs(float(v)) < math.pi / 2 for v in theta)):
+        raise ConfigError(f"{key}.theta", "[lo, hi] inside (-pi/2, pi/2)", theta, source=source)
+    rng = np.random.default_rng(seed)
+    phis = rng.uniform(-math.pi, math.pi, nd)
+    ths = rng.uniform(float(theta[0]), float(theta[1]), nd)
+    out = []
+    for r in radii:
+        for j in range(nd):
+            ov = {"initial.x": r * math.cos(phis[j]), "initial.y": r * math.sin(phis[j]), "initial.theta": float(ths[j])}
+            out.append((ov, {"initial.radius": r, "initial.direction": j}))
+    return out
+
+
+def apply_values(data: dict, values: dict, source: str) -> dict:
+    """Set dotted keys on plain scenario data (a deep copy)."""
+    data = json.loads(json.dumps(data))
+    for dotted, value in values.items():
+        parts = str(dotted).split(".")
+        node = data
+        for part in parts[:-1]:
+            if not isinstance(node, dict):
+                raise ConfigError(dotted, "a path into mappings", source=source)
+            node = node.setdefault(part, {})
+            if node is None:
+                raise ConfigError(dotted, "a path into mappings", source=source)
+        if not isinstance(node, dict):
+            raise ConfigError(dotted, "a path into mappings", source=source)
+        node[parts[-1]] = value
+    return data
+
+
+def run_id_of(overrides: dict) -> str:
+    return hashlib.sha256(json.dumps(overrides, sort_keys=True, default=float).encode()).hexdigest()[:16]
+
+
+def load(path: str | Path) -> Sweep:
+    """Load, expand and validate a sweep file; every run's scenario is checked before anything runs."""
+    from .resources import resolve_scenario
+
+    path = Path(path)
+    source = str(path)
+    data = scenario_mod.read_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError("", "a mapping at the top level", data, source=source)
+    for k in data:
+        if k not in SWEEP_KEYS:
+            raise ConfigError(str(k), "!unknown key (valid keys: " + ", ".join(sorted(SWEEP_KEYS)) + ")", source=source)
+    name = data.get("name")
+    if not isinstance(name, str) or not name:
+        raise ConfigError("name", "a non-empty string (this key is required)", name, source=source)
+    base = data.get("base")
+    if not isinstance(base, str) or not base:
+        raise ConfigError("base", "a scenario path or bundled scenario name (this key is required)", base, source=source)
+    base_path = Path(base) if Path(base).is_absolute() else path.parent / base
+    if not base_path.exists():
+        base_path = resolve_scenario(base)
+    if not Path(base_path).exists():
+        raise ConfigError("base", "an existing scenario file or a bundled scenario name", base, source=source)
+    base_data = scenario_mod.read_yaml(base_path)
+    common = data.get("set") or {}
+    if not isinstance(common, dict):
+        raise ConfigError("set", "a mapping of dotted keys to values", common, source=source)
+    plant = data.get("plant")
+    if plant is not None and plant not in ("ideal", "mujoco", "both"):
+        raise ConfigError("plant", "one of 'ideal', 'mujoco', 'both'", plant, source=source)
+    batch = data.get("batch", 256)
+    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+        raise ConfigError("batch", "an integer >= 1", batch, source=source)
+    timeseries = data.get("timeseries", False)
+    if not isinstance(timeseries, bool):
+        raise ConfigError("timeseries", "true or false", timeseries, source=source)
+    axes = data.get("axes") or []
+    if not isinstance(axes, list):
+        raise ConfigError("axes", "a list of axes", axes, source=source)
+    expanded = []
+    for i, ax in enumerate(axes):
+        if not isinstance(ax, dict) or len(ax) != 1:
+            raise ConfigError(f"axes.{i}", "a mapping with one of grid, list, random, initial", ax, source=source)
+        ((kind, body),) = ax.items()
+        expanded.append(_values_axis(source, i, kind, body))
+    runs = []
+    combos = itertools.product(*expanded) if expanded else [()]
+    for index, combo in enumerate(combos):
+        overrides, labels = dict(common), {}
+        for ov, lab in combo:
+            overrides.update(ov)
+            labels.update(lab)
+        if plant is not None:
+            overrides["plant"] = plant
+        try:
+            resolved = scenario_mod.from_data(apply_values(base_data, overrides, source), source)
+        except ConfigError as err:
+            where = f" (sweep run {index}: {_short(labels)})"
+            expected = err.expected + where if not err.expected.startswith("!") else err.expected + where
+            raise ConfigError(err.key, expected, err.got, source=source) from None
+        runs.append(RunSpec(index, run_id_of(overrides), overrides, labels, resolved.to_dict(), resolved.hash()))
+    if not runs:
+        raise ConfigError("axes", "axes that produce at least one run", source=source)
+    return Sweep(name, source, str(base_path), tuple(runs), plant, batch, timeseries, data)
+
+
+def _short(labels: dict) -> str:
+    text = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in labels.items())
+    return text if len(text) < 80 else text[:77] + "..."
+
+
+# --- execution -----------------------------------------------------------------------------------
+
+
+def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
+    """Group runs into tasks: ideal-only runs that differ only in the initial pose are batched."""
+    groups: dict[str, list[RunSpec]] = {}
+    singles = []
+    for r in todo:
+        scn = r.scenario
+        if scn["plant"] == "ideal" and not sweep.timeseries:
+            key = json.dumps({k: v for k, v in scn.items() if k not in ("initial", "name")}, sort_keys=True)
+            groups.setdefault(key, []).append(r)
+        else:
+            singles.append([r])
+    tasks = []
+    for members in groups.values():
+        for i in range(0, len(members), sweep.batch):
+            tasks.append(members[i : i + sweep.batch])
+    return tasks + singles
+
+
+def run_task(members: list[RunSpec], out_dir: str | None = None, timeseries: bool = False) -> list[dict]:
+    """Run one task (a batch, or a single run); returns one record per run. Pure: usable from
+    any worker process (Dask, a process pool)."""
+    from . import runner
+
+    scns = [scenario_mod.from_data(r.scenario) for r in members]
+    records = []
+    if len(members) > 1 or (scns[0].plant == "ideal" and not timeseries):
+        results = runner.run_ideal_batch_metrics(scns[0], [(s.initial.x, s.initial.y, s.initial.theta) for s in scns])
+        for r, res in zip(members, results):
+            records.append(_record(r, [dict(res, plant="ideal")], None))
+        return records
+    (r,), (scn,) = members, scns
+    runs = runner.run(scn)
+    rows = [{"plant": x.plant, "final": x.trajectory.final, "failure": x.trajectory.failure, "metrics": x.metrics} for x in runs]
+    comparison = runner.comparison(runs[0], runs[1]) if len(runs) == 2 else None
+    if timeseries and out_dir is not None:
+        import pyarrow.parquet as pq
+
+        from .results import timeseries_table
+
+        d = Path(out_dir) / "runs" / r.run_id
+        d.mkdir(parents=True, exist_ok=True)
+        for x in runs:
+            tmp = d / f".{x.plant}.parquet.tmp"
+            pq.write_table(timeseries_table(x), tmp)
+            os.replace(tmp, d / f"{x.plant}.parquet")
+    records.append(_record(r, rows, comparison))
+    return records
+
+
+def _record(r: RunSpec, rows: list[dict], comparison) -> dict:
+    from .results import _clean
+
+    out = []
+    for row in rows:
+        f = row["failure"]
+        out.append({
+            "plant": row["plant"],
+            "status": "ok" if f is None else "failed",
+            "failure": None if f is None else f.reason,
+            "failure_t": None if f is None else f.t,
+            "metrics": row["metrics"],
+            "final": row["final"],
+        })  # fmt: skip
+    return _clean({"run_id": r.run_id, "index": r.index, "labels": r.labels, "overrides": r.overrides,
+                   "scenario_hash": r.scenario_hash, "rows": out, "comparison": comparison})  # fmt: skip
+
+
+def _write_json_atomic(path: Path, obj) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as f:
+        json.dump(obj, f, indent=1)
+    os.replace(tmp, path)
+
+
+def existing(out_dir: Path, sweep: Sweep) -> set[str]:
+    """Run ids already finished in ``out_dir`` with the same resolved scenario."""
+    done = set()
+    d = out_dir / "runs"
+    if not d.is_dir():
+        return done
+    by_id = {r.run_id: r for r in sweep.runs}
+    for p in d.glob("*.json"):
+        try:
+            rec = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue  # a torn file cannot exist (atomic writes), but be safe
+        r = by_id.get(rec.get("run_id"))
+        if r is not None and rec.get("scenario_hash") == r.scenario_hash:
+            done.add(r.run_id)
+    return done
+
+
+def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers: int = 1, scheduler: str | None = None,
+            progress=None, stop_after: int | None = None) -> dict:  # fmt: skip
+    """Run the sweep's unfinished runs, write their records, then ``results.parquet``.
+
+    ``stop_after`` (tests) stops after that many tasks, as an interruption would.
+    Returns counts: total, skipped (already done), ran, failed.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    done = existing(out_dir, sweep)
+    todo = [r for r in sweep.runs if r.run_id not in done]
+    tasks = plan(sweep, todo)
+    progress = progress or _Progress(len(sweep.runs), len(done))
+    _write_json_atomic(out_dir / "sweep.json", _sweep_meta(sweep))
+    n_failed = 0
+
+    def handle(records):
+        nonlocal n_failed
+        for rec in records:
+            _write_json_atomic(out_dir / "runs" / f"{rec['run_id']}.json", rec)
+            n_failed += any(row["status"] != "ok" for row in rec["rows"])
+        progress.advance(len(records), n_failed)
+
+    if executor == "dask":
+        _execute_dask(tasks, out_dir, sweep.timeseries, workers, scheduler, handle, stop_after)
+    elif workers > 1:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futs = [pool.submit(run_task, t, str(out_dir), sweep.timeseries) for t in tasks[:stop_after]]
+            for fut in as_completed(futs):
+                handle(fut.result())
+    else:
+        for t in tasks[:stop_after]:
+            handle(run_task(t, str(out_dir), sweep.timeseries))
+    table = write_table(out_dir, sweep)
+    progress.finish()
+    return {"total": len(sweep.runs), "skipped": len(done), "ran": len(todo) if stop_after is None else None,
+            "failed_runs": n_failed, "rows": table}  # fmt: skip
+
+
+def _execute_dask(tasks, out_dir, timeseries, workers, scheduler, handle, stop_after):
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ConfigError("--executor", "dask with the 'distributed' package installed (pip install 'ftctrl[dask]')",
+                          source="command line") from None  # fmt: skip
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None)  # fmt: skip
+        client = Client(cluster)
+    try:
+        futs = [client.submit(run_task, t, str(out_dir), timeseries, pure=False) for t in tasks[:stop_after]]
+        for fut in as_completed(futs):
+            handle(fut.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _sweep_meta(sweep: Sweep) -> dict:
+    from .results import versions
+
+    return {"name": sweep.name, "source": sweep.source, "base": sweep.base_path, "spec": sweep.spec,
+            "n_runs": len(sweep.runs), "versions": versions(),
+            "runs": [{"index": r.index, "run_id": r.run_id, "labels": r.labels} for r in sweep.runs]}  # fmt: skip
+
+
+def write_table(out_dir: Path, sweep: Sweep) -> int:
+    """Assemble ``results.parquet`` (atomic) from the finished runs, in sweep order."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    rows = []
+    for r in sweep.runs:
+        p = out_dir / "runs" / f"{r.run_id}.json"
+        if not p.exists():
+            continue
+        rec = json.loads(p.read_text())
+        for row in rec["rows"]:
+            flat = {"run_id": rec["run_id"], "index": rec["index"], "scenario_hash": rec["scenario_hash"]}
+            flat.update({k: _scalar(v) for k, v in rec["labels"].items()})
+            flat.update(
+                {"plant": row["plant"], "status": row["status"], "failure": row["failure"], "failure_t": row["failure_t"]}
+            )
+            flat.update({k: _scalar(v) for k, v in row["metrics"].items()})
+            flat.update({f"final.{k}": v for k, v in row["final"].items()})
+            for k, v in (rec.get("comparison") or {}).items():
+                flat[f"comparison.{k}"] = v
+            rows.append(flat)
+    cols: dict[str, list] = {}
+    for i, row in enumerate(rows):
+        for k in row:
+            cols.setdefault(k, [None] * i)
+        for k in cols:
+            cols[k].append(row.get(k))
+    table = pa.table({k: pa.array(v) for k, v in cols.items()}) if rows else pa.table({"run_id": pa.array([], pa.string())})
+    fd, tmp = tempfile.mkstemp(prefix=".results.", suffix=".parquet", dir=out_dir)
+    os.close(fd)
+    pq.write_table(table, tmp)
+    os.replace(tmp, out_dir / "results.parquet")
+    return table.num_rows
+
+
+def _scalar(v):
+    if isinstance(v, (list, dict)):
+        return json.dumps(v)
+    return v
+
+
+class _Progress:
+    """One line per update on stderr: runs done, failures, elapsed, ETA."""
+
+    def __init__(self, total: int, done: int, stream=None):
+        self.total, self.done, self.start_done = total, done, done
+        self.t0 = time.monotonic()
+        self.stream = stream or sys.stderr
+        self.last = 0.0
+        if done:
+            print(f"sweep: resuming, {done}/{total} runs already done", file=self.stream)
+
+    def advance(self, n: int, failed: int) -> None:
+        self.done += n
+        now = time.monotonic()
+        if now - self.last < 0.5 and self.done < self.total:
+            return
+        self.last = now
+        el = now - self.t0
+        ran = self.done - self.start_done
+        eta = el / ran * (self.total - self.done) if ran else float("nan")
+        print(f"sweep: {self.done}/{self.total} runs, {failed} failed, {el:.1f} s elapsed, ETA {eta:.0f} s", file=self.stream)
+
+    def finish(self) -> None:
+        pass

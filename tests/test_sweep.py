@@ -1,0 +1,143 @@
+"""Sweeps: rows equal single runs; resume after interruption; Dask equals local; bad files."""
+
+import json
+import math
+
+import pyarrow.parquet as pq
+import pytest
+
+from ftctrl import cli, runner, scenario, sweep
+
+SWEEP = """\
+name: small
+base: {base}
+set: {{duration: 2.0, control_dt: 1.0e-3}}
+batch: 3
+axes:
+  - grid: {{controller.name: [anftsmc, defoort2016]}}
+  - list: [{{initial.x: 1.0, initial.y: 1.0}}, {{initial.x: 10.0, initial.y: -5.0}}, {{initial.x: 0.1, initial.y: 0.0}},
+           {{initial.x: 3.0, initial.y: 3.0, initial.theta: -0.7}}]
+"""
+
+
+@pytest.fixture
+def sweep_file(tmp_path):
+    from ftctrl.resources import bundled_scenarios
+
+    p = tmp_path / "small.yaml"
+    p.write_text(SWEEP.format(base=bundled_scenarios()["paper_case1_anftsmc"]))
+    return p
+
+
+def table(path):
+    t = pq.read_table(path).to_pylist()
+    return sorted(t, key=lambda r: (r["index"], r["plant"]))
+
+
+def test_expansion_ids_and_labels(sweep_file):
+    sw = sweep.load(sweep_file)
+    assert len(sw.runs) == 8 and len({r.run_id for r in sw.runs}) == 8
+    assert sw.runs[0].labels == {"controller.name": "anftsmc", "initial.x": 1.0, "initial.y": 1.0}
+    assert sweep.load(sweep_file).runs[5].run_id == sw.runs[5].run_id  # stable
+    tasks = sweep.plan(sw, list(sw.runs))
+    assert sorted(len(t) for t in tasks) == [1, 1, 3, 3]  # batches of <= 3 members per controller
+
+
+def test_sweep_rows_equal_members_run_one_by_one(sweep_file, tmp_path):
+    sw = sweep.load(sweep_file)
+    out = tmp_path / "out"
+    sweep.execute(sw, out)
+    rows = table(out / "results.parquet")
+    assert len(rows) == 8
+    for r, row in zip(sw.runs, rows):
+        single = runner.run_ideal(scenario.from_data(r.scenario))
+        assert row["run_id"] == r.run_id and row["status"] == single.status
+        for k, v in single.metrics.items():
+            got = row[k]
+            if v is None or isinstance(v, bool):
+                assert got == v, k
+            elif k.startswith(("settling_time", "sigma_reaching")):
+                assert got == pytest.approx(v, abs=2e-3), k  # within two samples
+            elif k.startswith("tv_"):
+                assert got == pytest.approx(v, rel=1e-2), k  # chattering itself: a few flips apart
+            else:
+                # numpy's pow differs from Python's by an ulp in ~5 % of calls; on the sliding
+                # manifold that flips a few sign() decisions, so the batched rows agree with the
+                # scalar runs to the chattering level (1e-4), not to rounding
+                assert got == pytest.approx(v, rel=1e-4, abs=1e-9), k
+        assert row["final.x"] == pytest.approx(single.trajectory.final["x"], rel=1e-4, abs=1e-6)
+
+
+def test_resume_after_interruption_skips_finished_runs(sweep_file, tmp_path, capsys):
+    sw = sweep.load(sweep_file)
+    ref = tmp_path / "ref"
+    sweep.execute(sw, ref)
+    out = tmp_path / "out"
+    sweep.execute(sw, out, stop_after=1)  # interrupted after the first task
+    done = {p.stem for p in (out / "runs").glob("*.json")}
+    assert 0 < len(done) < 8
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    counts = sweep.execute(sw, out)
+    assert counts["skipped"] == len(done)
+    for name, mtime in before.items():  # finished runs were not run again
+        assert (out / "runs" / name).stat().st_mtime_ns == mtime
+    assert table(out / "results.parquet") == table(ref / "results.parquet")
+    assert not list(out.glob(".*"))  # no temporary files left
+    assert "resuming" in capsys.readouterr().err
+
+
+def test_dask_local_cluster_matches_local(sweep_file, tmp_path):
+    pytest.importorskip("distributed")
+    sw = sweep.load(sweep_file)
+    sweep.execute(sw, tmp_path / "local")
+    sweep.execute(sw, tmp_path / "dask", executor="dask", workers=2)
+    assert table(tmp_path / "dask" / "results.parquet") == table(tmp_path / "local" / "results.parquet")
+
+
+def test_physics_members_run_singly_with_comparison(tmp_path):
+    p = tmp_path / "phys.yaml"
+    p.write_text(
+        "name: phys\nbase: physics_side_push\nset: {duration: 1.0}\n"
+        "axes:\n  - grid: {mujoco.friction: [1.0, 0.3]}\n"
+    )
+    out = tmp_path / "o"
+    assert cli.main(["sweep", str(p), "--out", str(out)]) == 0
+    rows = table(out / "results.parquet")
+    assert [(r["plant"], r["mujoco.friction"]) for r in rows] == [("ideal", 1.0), ("mujoco", 1.0), ("ideal", 0.3), ("mujoco", 0.3)]
+    assert all(r["comparison.max_position_deviation"] is not None for r in rows)
+    single = runner.run(scenario.from_data(sweep.load(p).runs[1].scenario))[1]
+    assert rows[3]["peak_torque"] == pytest.approx(single.metrics["peak_torque"])
+    assert math.isfinite(rows[1]["rms_slip_lateral"])
+
+
+BAD = {
+    "not_mapping": ("- 1\n", "<top level>"),
+    "unknown_key": ("name: s\nbase: minimal\nfoo: 1\n", "foo: unknown key"),
+    "no_base": ("name: s\n", "base"),
+    "missing_base": ("name: s\nbase: nowhere.yaml\n", "base: expected an existing scenario"),
+    "bad_axis": ("name: s\nbase: minimal\naxes: [{cube: {a: [1]}}]\n", "axes.0"),
+    "empty_grid": ("name: s\nbase: minimal\naxes: [{grid: {initial.x: []}}]\n", "axes.0.grid.initial.x"),
+    "bad_value": ("name: s\nbase: minimal\naxes: [{grid: {controller.gains.K2: [1.0, -1.0]}}]\n", "controller.gains.K2"),
+    "bad_key": ("name: s\nbase: minimal\naxes: [{grid: {controller.gainz.K2: [1.0]}}]\n", "controller.gainz"),
+    "bad_dist": ("name: s\nbase: minimal\naxes: [{random: {n: 3, keys: {initial.x: {beta: [1, 2]}}}}]\n", "initial.x"),
+    "bad_batch": ("name: s\nbase: minimal\nbatch: 0\n", "batch"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_sweep_files(case, tmp_path, capsys):
+    text, expect = BAD[case]
+    p = tmp_path / f"{case}.yaml"
+    p.write_text(text)
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(p) in err[0] and expect in err[0], err
+    assert not out.exists()
+
+
+def test_sweep_json_records_expansion(sweep_file, tmp_path):
+    sw = sweep.load(sweep_file)
+    sweep.execute(sw, tmp_path / "o")
+    meta = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    assert meta["n_runs"] == 8 and [r["run_id"] for r in meta["runs"]] == [r.run_id for r in sw.runs]
