@@ -199,6 +199,13 @@ def fixed_time_metrics(controller, z_T1, tolerance, d_bounds, settling) -> dict:
     return out
 
 
+def _last_true(mask: np.ndarray, k0: int) -> np.ndarray:
+    """Per column, the global row index (k0 + row) of the last True, or -1."""
+    n = mask.shape[0]
+    rev = np.argmax(mask[::-1], axis=0)
+    return np.where(mask.any(axis=0), k0 + n - 1 - rev, -1)
+
+
 class BatchMetrics:
     """Streaming form of :func:`compute` for a batch of ideal runs, without a full log.
 
@@ -236,40 +243,35 @@ class BatchMetrics:
         th = np.arctan(z2)
         ax, ay, ath = np.abs(z0), np.abs(z1), np.abs(th)
         e = np.maximum(np.maximum(ax, ay), ath)
-        idx = (k0 + np.arange(n))[:, None]
         for key, v in (("all", e), ("x", ax), ("y", ay), ("theta", ath)):
-            out = alive & ~(v <= self.tol)
-            cand = np.where(out, idx, -1).max(axis=0)
-            self.last_out[key] = np.maximum(self.last_out[key], cand)
+            self.last_out[key] = np.maximum(self.last_out[key], _last_true(alive & ~(v <= self.tol), k0))
         if self.has_sigma:
             s = block[:, c["sigma"]]
-            defined = alive & np.isfinite(s)
-            self.sig_last_def = np.maximum(self.sig_last_def, np.where(defined, idx, -1).max(axis=0))
-            outside = alive & ~(np.abs(s) <= self.sig_tol) & (idx <= np.maximum(self.sig_last_def, -1)[None, :])
-            self.sig_last_out = np.maximum(self.sig_last_out, np.where(outside, idx, -1).max(axis=0))
+            self.sig_last_def = np.maximum(self.sig_last_def, _last_true(alive & np.isfinite(s), k0))
+            idx = (k0 + np.arange(n))[:, None]
+            outside = alive & ~(np.abs(s) <= self.sig_tol) & (idx <= self.sig_last_def[None, :])
+            self.sig_last_out = np.maximum(self.sig_last_out, _last_true(outside, k0))
         t = block[:, c["t"]]
-        w = alive.astype(float)
-        a = (ax + ay + ath) * w
+        a = np.where(alive, ax + ay + ath, 0.0)
         sm = self.sums
-        sm["a"] += np.nansum(a, axis=0)
-        sm["a2"] += np.nansum((z0**2 + z1**2 + th**2) * w, axis=0)
-        sm["ta"] += np.nansum(t * a, axis=0)
+        sm["a"] += a.sum(axis=0)
+        sm["a2"] += np.where(alive, z0 * z0 + z1 * z1 + th * th, 0.0).sum(axis=0)
+        sm["ta"] += (t * a).sum(axis=0)
         u0, u1 = block[:, c["u0"]], block[:, c["u1"]]
-        sm["e0"] += np.nansum(u0**2 * w, axis=0)
-        sm["e1"] += np.nansum(u1**2 * w, axis=0)
-        self.peak0 = np.maximum(self.peak0, np.nanmax(np.where(alive, np.abs(u0), 0.0), axis=0))
-        self.peak1 = np.maximum(self.peak1, np.nanmax(np.where(alive, np.abs(u1), 0.0), axis=0))
+        sm["e0"] += np.where(alive, u0 * u0, 0.0).sum(axis=0)
+        sm["e1"] += np.where(alive, u1 * u1, 0.0).sum(axis=0)
+        self.peak0 = np.maximum(self.peak0, np.where(alive, np.abs(u0), 0.0).max(axis=0))
+        self.peak1 = np.maximum(self.peak1, np.where(alive, np.abs(u1), 0.0).max(axis=0))
+        both = alive[1:] & alive[:-1]
         for key, u in (("tv0", u0), ("tv1", u1)):
-            prev = self.prev_u[key] if self.prev_u is not None else None
-            seq = np.vstack([prev[None, :], u]) if prev is not None else u
-            wa = np.vstack([self.prev_alive[None, :], alive]) if prev is not None else alive
-            d = np.abs(np.diff(seq, axis=0)) * (wa[1:] & wa[:-1])
-            sm[key] += np.nansum(d, axis=0)
+            sm[key] += np.where(both, np.abs(u[1:] - u[:-1]), 0.0).sum(axis=0)
+            if self.prev_u is not None:  # across the block boundary
+                sm[key] += np.where(self.prev_alive & alive[0], np.abs(u[0] - self.prev_u[key]), 0.0)
         self.prev_u = {"tv0": u0[-1].copy(), "tv1": u1[-1].copy()}
         self.prev_alive = alive[-1].copy()
         self.rows += alive.sum(axis=0)
         # last logged row of every member still in this block: its state is the last good one
-        last = np.where(alive, idx, -1).max(axis=0)
+        last = _last_true(alive, k0)
         hit = last >= 0
         if hit.any():
             r = (last - k0)[hit]

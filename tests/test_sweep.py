@@ -103,7 +103,8 @@ def test_physics_members_run_singly_with_comparison(tmp_path):
     out = tmp_path / "o"
     assert cli.main(["sweep", str(p), "--out", str(out)]) == 0
     rows = table(out / "results.parquet")
-    assert [(r["plant"], r["mujoco.friction"]) for r in rows] == [("ideal", 1.0), ("mujoco", 1.0), ("ideal", 0.3), ("mujoco", 0.3)]
+    expected = [("ideal", 1.0), ("mujoco", 1.0), ("ideal", 0.3), ("mujoco", 0.3)]
+    assert [(r["plant"], r["mujoco.friction"]) for r in rows] == expected
     assert all(r["comparison.max_position_deviation"] is not None for r in rows)
     single = runner.run(scenario.from_data(sweep.load(p).runs[1].scenario))[1]
     assert rows[3]["peak_torque"] == pytest.approx(single.metrics["peak_torque"])
