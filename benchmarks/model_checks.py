@@ -434,8 +434,14 @@ def push_run(m: mujoco.MjModel, force_y: float, t_end: float = 1.0) -> dict:
         if (k + 1) * r.dt > t_end - 0.1 + 1e-12:
             vy.append(float(r.d.qvel[r.va + 1]))
     x, y, th = r.pose()
-    return {"status": status or "ok", "vy": float(np.mean(vy)) if vy else float("nan"), "dy": y - r.x0[1], "wheel_load_N": wheels,
-            "yaw_deg": math.degrees(th - r.x0[2]), "wheel_off_ground_s": off * r.dt}
+    return {
+        "status": status or "ok",
+        "vy": float(np.mean(vy)) if vy else float("nan"),
+        "dy": y - r.x0[1],
+        "wheel_load_N": wheels,
+        "yaw_deg": math.degrees(th - r.x0[2]),
+        "wheel_off_ground_s": off * r.dt,
+    }
 
 
 TIMING_STEPS = 5000

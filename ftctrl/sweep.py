@@ -171,20 +171,30 @@ def _initial_axis(source, key, body):
 
 
 def apply_values(data: dict, values: dict, source: str) -> dict:
-    """Set dotted keys on plain scenario data (a deep copy)."""
+    """Set dotted keys on plain scenario data (a deep copy); digits index into lists
+    (``disturbance.D0.0.phase``), as ``--set`` does."""
     data = json.loads(json.dumps(data))
     for dotted, value in values.items():
         parts = str(dotted).split(".")
         node = data
-        for part in parts[:-1]:
-            if not isinstance(node, dict):
-                raise ConfigError(dotted, "a path into mappings", source=source)
-            node = node.setdefault(part, {})
-            if node is None:
-                raise ConfigError(dotted, "a path into mappings", source=source)
-        if not isinstance(node, dict):
-            raise ConfigError(dotted, "a path into mappings", source=source)
-        node[parts[-1]] = value
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise ConfigError(dotted, f"a list index below {len(node)} at '{part}'", source=source)
+                if last:
+                    node[int(part)] = value
+                else:
+                    node = node[int(part)]
+            elif isinstance(node, dict):
+                if last:
+                    node[part] = value
+                else:
+                    if node.get(part) is None:
+                        node[part] = {}
+                    node = node[part]
+            else:
+                raise ConfigError(dotted, "a path into mappings or lists", source=source)
     return data
 
 

@@ -1,0 +1,184 @@
+"""Controller comparison and robustness Monte Carlo (the bundled benchmark sweeps).
+
+- ``compare`` (benchmarks/sweeps/compare.yaml): ANFTSMC, NFTSMC and Defoort with the paper's
+  presets on cases (42)-(44), ideal (unicycle model) and MuJoCo, three initial conditions:
+  settled fraction, settling time, energy, peak input, chattering, peak torque, slip, failures.
+- ``robustness`` (benchmarks/sweeps/robustness.yaml): 200 seeded draws of disturbance amplitude
+  and phase, friction, payload and sensor noise on the MuJoCo robot (``physics`` preset):
+  success rate, settling-time distribution, failures, and success rate by friction and payload.
+
+Writes benchmarks/results/{compare,robustness}.json, docs/compare.md, docs/robustness.md and
+docs/figures/robustness.png. Run: ``.venv/bin/python benchmarks/suite.py [--workers 2]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from collections import Counter
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from ftctrl import sweep  # noqa: E402
+from ftctrl.results import versions  # noqa: E402
+from ftctrl.tables import markdown_table, text_table  # noqa: E402
+
+
+class _Quiet:
+    def advance(self, n, failed):
+        pass
+
+    def finish(self):
+        pass
+
+
+def run_sweep(name, workers):
+    sw = sweep.load(ROOT / "benchmarks" / "sweeps" / f"{name}.yaml")
+    tmp = Path(tempfile.mkdtemp())
+    t0 = time.perf_counter()
+    sweep.execute(sw, tmp, workers=workers, progress=_Quiet())
+    wall = time.perf_counter() - t0
+    rows = pq.read_table(tmp / "results.parquet").to_pylist()
+    shutil.rmtree(tmp, ignore_errors=True)
+    return sw, rows, wall
+
+
+def _med(xs):
+    xs = [x for x in xs if x is not None]
+    return statistics.median(xs) if xs else None
+
+
+def compare(workers):
+    sw, rows, wall = run_sweep("compare", workers)
+    table = []
+    for ctrl in ("anftsmc", "nftsmc", "defoort2016"):
+        for case in ("case1", "case2", "case3"):
+            for plant in ("ideal", "mujoco"):
+                sel = [
+                    r for r in rows if r["controller.name"] == ctrl and r["disturbance.preset"] == case and r["plant"] == plant
+                ]
+                settled = [r["settling_time"] for r in sel if r["status"] == "ok" and r["settling_time"] is not None]
+                table.append([
+                    ctrl, case, plant, len(sel), len(settled), sum(r["status"] != "ok" for r in sel), _med(settled),
+                    _med([r["energy"] for r in sel]), _med([max(r["peak_u0"], r["peak_u1"]) for r in sel]),
+                    _med([r["tv_u0"] + r["tv_u1"] for r in sel]),
+                    _med([r.get("peak_torque") for r in sel]) if plant == "mujoco" else None,
+                    _med([r.get("peak_slip_lateral") for r in sel]) if plant == "mujoco" else None,
+                ])  # fmt: skip
+    headers = ["controller", "case", "plant", "runs", "settled", "failed", "median settle [s]", "median energy",
+               "median peak |u|", "median TV(u0)+TV(u1) /s", "median peak torque [N m]",
+               "median peak lat. slip [m/s]"]  # fmt: skip
+    reasons = Counter(r["failure"].split(":")[0] for r in rows if r["failure"])
+    return sw, headers, table, wall, reasons
+
+
+def robustness(workers):
+    sw, rows, wall = run_sweep("robustness", workers)
+    ok = [r for r in rows if r["status"] == "ok"]
+    settled = sorted(r["settling_time"] for r in ok if r["settling_time"] is not None)
+    pct = lambda q: float(np.percentile(settled, q)) if settled else None
+    summary = [["runs", len(rows)], ["completed (no numerical failure)", len(ok)], ["settled within the horizon", len(settled)],
+               ["success rate (settled)", len(settled) / len(rows)], ["settling time p10 [s]", pct(10)],
+               ["settling time median [s]", pct(50)], ["settling time p90 [s]", pct(90)]]  # fmt: skip
+    reasons = Counter(r["failure"].split(":")[0] for r in rows if r["failure"])
+    by = []
+    for key, edges in (("mujoco.friction", [0.3, 0.475, 0.65, 0.825, 1.0]), ("mujoco.payload_mass", [0, 7.5, 15, 22.5, 30]),
+                       ("disturbance.D1.0.amplitude", [0.0, 0.02, 0.04, 0.06, 0.08])):  # fmt: skip
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = [r for r in rows if lo <= r[key] <= hi]
+            succ = sum(1 for r in sel if r["status"] == "ok" and r["settling_time"] is not None)
+            by.append([key, f"{lo:g}-{hi:g}", len(sel), succ / len(sel) if sel else None])
+    return sw, summary, by, reasons, wall, rows
+
+
+def _figure(rows):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    st = [r["settling_time"] for r in rows if r["status"] == "ok" and r["settling_time"] is not None]
+    axes[0].hist(st, bins=20, color="#eb781e")
+    axes[0].set_xlabel("settling time [s]")
+    axes[0].set_ylabel("runs")
+    axes[0].set_title(f"settled runs ({len(st)}/{len(rows)})")
+    mu = np.array([r["mujoco.friction"] for r in rows])
+    pm = np.array([r["mujoco.payload_mass"] for r in rows])
+    good = np.array([r["status"] == "ok" and r["settling_time"] is not None for r in rows])
+    axes[1].scatter(mu[good], pm[good], s=12, color="#2ca02c", label="settled")
+    axes[1].scatter(mu[~good], pm[~good], s=12, color="#d62728", marker="x", label="failed / not settled")
+    axes[1].set_xlabel("friction")
+    axes[1].set_ylabel("payload [kg]")
+    axes[1].legend(fontsize=8)
+    axes[1].set_title("outcome by friction and payload")
+    fig.tight_layout()
+    (ROOT / "docs" / "figures").mkdir(parents=True, exist_ok=True)
+    fig.savefig(ROOT / "docs" / "figures" / "robustness.png", dpi=110)
+    plt.close(fig)
+    return True
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    stamp = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    cmd = f"python benchmarks/suite.py --workers {args.workers}"
+    res = ROOT / "benchmarks" / "results"
+    res.mkdir(parents=True, exist_ok=True)
+
+    sw, headers, table, wall, reasons = compare(args.workers)
+    print(text_table(headers, table))
+    print(f"failures: {dict(reasons)}; {len(sw.runs)} runs in {wall:.1f} s")
+    (res / "compare.json").write_text(json.dumps({"command": cmd, "timestamp": stamp, "versions": versions(), "wall_s": wall,
+                                                  "failures": dict(reasons), "rows": [dict(zip(headers, r)) for r in table]},
+                                                 indent=2) + "\n")  # fmt: skip
+    doc = ["# Controller comparison", "", "<!-- Generated by benchmarks/suite.py: do not edit by hand, rerun the script. -->", "",
+           f"Command: `{cmd}`; {len(sw.runs)} runs x 2 plants in {wall:.1f} s; {stamp}.", "",
+           "Sweep `benchmarks/sweeps/compare.yaml`: the paper presets of ANFTSMC, NFTSMC (d0 = 0.8, not printed) and Defoort "
+           "on cases (42)-(44), 12 s at control_dt = 1e-3, from (1, 1, 0.46), (10, 10, 0.46) and (0.5, -0.5, -0.3); ideal = "
+           "unicycle model (7), mujoco = the warehouse_amr robot. Medians over the three initial conditions; failed runs "
+           "count in 'failed' and keep the metrics of their completed part.", "",
+           markdown_table(headers, table), "", f"Failure reasons: {dict(reasons)}.", ""]  # fmt: skip
+    (ROOT / "docs" / "compare.md").write_text("\n".join(doc))
+
+    sw, summary, by, reasons, wall, rows = robustness(args.workers)
+    print(text_table(["quantity", "value"], summary))
+    print(text_table(["parameter", "range", "runs", "success rate"], by))
+    print(f"failures: {dict(reasons)}; {len(sw.runs)} runs in {wall:.1f} s")
+    (res / "robustness.json").write_text(json.dumps({"command": cmd, "timestamp": stamp, "versions": versions(), "wall_s": wall,
+                                                     "summary": summary, "by_parameter": by, "failures": dict(reasons)},
+                                                    indent=2) + "\n")  # fmt: skip
+    fig = _figure(rows)
+    note = "<!-- Generated by benchmarks/suite.py: do not edit by hand, rerun the script. -->"
+    doc = ["# Robustness Monte Carlo", "", note, "",
+           f"Command: `{cmd}`; {len(sw.runs)} runs in {wall:.1f} s; {stamp}.", "",
+           "Sweep `benchmarks/sweeps/robustness.yaml` on `robustness_base.yaml`: ANFTSMC `physics` preset on the MuJoCo "
+           "robot from (1, 0.5, 0), 20 s at 1 ms, with D0 = A0 sin(t + phi0), D1 = A1 sin(t + phi1) (A0 <= 0.05, "
+           "A1 <= 0.08, servo_inverse forces), friction 0.3-1.0, payload 0-30 kg, feedback noise up to 5 mm / 5 mrad. "
+           "Success = no numerical failure and settled within 20 s (the unperturbed run settles at 11.5 s).", "",
+           markdown_table(["quantity", "value"], summary), "",
+           markdown_table(["parameter", "range", "runs", "success rate"], by), "",
+           f"Failure reasons: {dict(reasons)}.", ""]  # fmt: skip
+    if fig:
+        doc += ["![robustness](figures/robustness.png)", ""]
+    (ROOT / "docs" / "robustness.md").write_text("\n".join(doc))
+    print("wrote benchmarks/results/{compare,robustness}.json, docs/compare.md, docs/robustness.md")
+
+
+if __name__ == "__main__":
+    main()
