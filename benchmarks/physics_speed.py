@@ -6,6 +6,9 @@ Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
 - the closed loop of ``ftctrl`` (controller + inverse map + force disturbance + recording +
   feedback), ``runner.run_mujoco`` on a 12 s run at control_dt = 1 ms (one physics step per
   control step), without and with the paper's disturbance (case 1) and with odometry feedback;
+- batched: ``mujoco.batch.Batch.step`` alone and the batched closed loop (``MujocoPlantBatch``,
+  controller vectorised over the members, metrics streamed) at nsim 64 and 256 on all CPUs,
+  against threads x raw single-thread ``mj_step``;
 - where the rest goes: a cProfile of one closed-loop run (top functions by own time).
 
 Writes benchmarks/results/physics_speed.json and the section of docs/physics_speed.md.
@@ -78,6 +81,34 @@ def closed_loop(reps, overrides):
     return times, status, n, plant.n_sub
 
 
+def batch_raw(nsim, nthread, reps, nstep=2000):
+    import mujoco.batch
+
+    m = mujoco.MjModel.from_xml_path(str(SCENE))
+    b = mujoco.batch.Batch(m, nsim, nthread=nthread, persistent=True)
+    b.bind("ctrl")[:] = [8.0, 10.0]
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        for _ in range(nstep):
+            b.step(nstep=1)
+        times.append(time.perf_counter() - t0)
+    return times, nsim * nstep
+
+
+def batch_closed_loop(nsim, nthread, reps, duration=2.0):
+    scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
+                        ["plant=mujoco", f"duration={duration}", "mujoco.friction=1.0"])  # fmt: skip
+    rng = __import__("numpy").random.default_rng(5)
+    ics = [(1.0 + 0.5 * rng.uniform(), 0.5 * rng.uniform(-1, 1), 0.2 * rng.uniform(-1, 1)) for _ in range(nsim)]
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        runner.run_mujoco_batch_metrics(scn, ics, nthread=nthread)
+        times.append(time.perf_counter() - t0)
+    return times, nsim * scn.n_steps
+
+
 def profile_top(overrides, k=12):
     scn = scenario.load(ROOT / "scenarios" / "physics_case1_anftsmc.yaml", ["plant=mujoco", *overrides])
     plant = runner.make_mujoco_plant(scn)
@@ -123,6 +154,14 @@ def main():
         rows.append(
             [label, status, phys_steps, min(times), med, phys_steps / min(times), (phys_steps / min(times)) / (N / raw_best)]
         )
+    threads = os.cpu_count() or 1
+    for nsim in (64, 256):
+        bt, steps = batch_raw(nsim, threads, reps)
+        rows.append([f"raw mujoco.batch.Batch.step, nsim {nsim}, {threads} threads", "-", steps, min(bt), statistics.median(bt),
+                     steps / min(bt), (steps / min(bt)) / (threads * N / raw_best)])  # fmt: skip
+        ct, steps = batch_closed_loop(nsim, threads, max(2, reps // 2))
+        rows.append([f"batched closed loop (MujocoPlantBatch), nsim {nsim}, {threads} threads", "ok", steps, min(ct),
+                     statistics.median(ct), steps / min(ct), (steps / min(ct)) / (threads * N / raw_best)])  # fmt: skip
     prof_rows, prof_total = profile_top([])
     wall = time.perf_counter() - t_start
     headers = [
@@ -132,7 +171,7 @@ def main():
         "best [s]",
         "median [s]",
         "physics steps/s (best)",
-        "speed / raw per-call (best)",
+        "speed / raw per-call (best; batched rows: / threads x raw)",
     ]
     print(text_table(headers, rows))
     print()

@@ -87,8 +87,10 @@ def robustness(workers):
     sw, rows, wall = run_sweep("robustness", workers)
     ok = [r for r in rows if r["status"] == "ok"]
     settled = sorted(r["settling_time"] for r in ok if r["settling_time"] is not None)
+
     def pct(q):
         return float(np.percentile(settled, q)) if settled else None
+
     summary = [["runs", len(rows)], ["completed (no numerical failure)", len(ok)], ["settled within the horizon", len(settled)],
                ["success rate (settled)", len(settled) / len(rows)], ["settling time p10 [s]", pct(10)],
                ["settling time median [s]", pct(50)], ["settling time p90 [s]", pct(90)]]  # fmt: skip

@@ -89,6 +89,38 @@ def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = 1000) -> 
     return simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
 
 
+def run_mujoco_batch_metrics(scn: Scenario, initials, nthread: int = 0, block_rows: int = 1000) -> list[dict]:
+    """Like :func:`run_ideal_batch_metrics` on the MuJoCo plant, with ``mujoco.batch.Batch``.
+
+    Needs ground-truth feedback without noise (the streamed metrics use the chained state the
+    controller sees, which is then the true pose); other settings run one by one.
+    """
+    from .plants.physics import MujocoPlantBatch
+
+    controller = scn.controller.build()
+    xs, ys, ths = zip(*initials)
+    dist = scn.disturbance.build()
+    plant = MujocoPlantBatch(
+        scn.mujoco, (xs, ys, ths), dist, scn.control_dt, scn.n_steps, scn.failure.theta_margin, scn.failure.state_limit, nthread
+    )
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
+    acc = metrics.BatchMetrics(
+        plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller,
+        dist.bounds(),
+    )  # fmt: skip
+    out = simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
+    for i, res in enumerate(out):
+        res["final"].update(plant.true_final(i))
+        res["metrics"].update(plant.physics_metrics(i))
+    return out
+
+
+def batchable_physics(scn: Scenario) -> bool:
+    """Whether :func:`run_mujoco_batch_metrics` applies (ground truth, no noise, no raw forces)."""
+    m = scn.mujoco
+    return m.feedback == "ground_truth" and m.noise.position_std == 0 and m.noise.heading_std == 0 and not m.forces
+
+
 def _metrics(scn: Scenario, traj: Trajectory, controller) -> dict:
     return metrics.compute(
         traj,

@@ -24,8 +24,9 @@ the same DIR skips runs already there with the same scenario hash), ``results.pa
 per run and plant: run id, axis values, scenario hash, status, failure, every metric, final
 state; rewritten atomically) and ``sweep.json`` (the sweep, its expansion and versions).
 
-Runs that differ only in their initial pose on the ideal plant are batched (one vectorised loop
-over the members, metrics streamed without a full log); all others run one by one.
+Runs that differ only in their initial pose are batched: on the ideal plant one vectorised loop,
+on the MuJoCo plant ``mujoco.batch.Batch`` (ground-truth feedback without noise or raw forces),
+metrics streamed without a full log; all others (and ``timeseries: true``) run one by one.
 """
 
 from __future__ import annotations
@@ -282,7 +283,8 @@ def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
     singles = []
     for r in todo:
         scn = r.scenario
-        if scn["plant"] == "ideal" and not sweep.timeseries:
+        batchable = scn["plant"] == "ideal" or (scn["plant"] == "mujoco" and _batchable_physics(scn))
+        if batchable and not sweep.timeseries:
             key = json.dumps({k: v for k, v in scn.items() if k not in ("initial", "name")}, sort_keys=True)
             groups.setdefault(key, []).append(r)
         else:
@@ -294,17 +296,29 @@ def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
     return tasks + singles
 
 
-def run_task(members: list[RunSpec], out_dir: str | None = None, timeseries: bool = False) -> list[dict]:
+def _batchable_physics(scn: dict) -> bool:
+    m = scn["mujoco"]
+    return (
+        m["feedback"] == "ground_truth" and not m["forces"] and not m["noise"]["position_std"] and not m["noise"]["heading_std"]
+    )
+
+
+def run_task(members: list[RunSpec], out_dir: str | None = None, timeseries: bool = False, nthread: int = 0) -> list[dict]:
     """Run one task (a batch, or a single run); returns one record per run. Pure: usable from
-    any worker process (Dask, a process pool)."""
+    any worker process (Dask, a process pool). Batches of physics runs use ``nthread`` threads."""
     from . import runner
 
     scns = [scenario_mod.from_data(r.scenario) for r in members]
     records = []
-    if len(members) > 1 or (scns[0].plant == "ideal" and not timeseries):
-        results = runner.run_ideal_batch_metrics(scns[0], [(s.initial.x, s.initial.y, s.initial.theta) for s in scns])
+    plant = scns[0].plant
+    if not timeseries and (plant == "ideal" or (plant == "mujoco" and runner.batchable_physics(scns[0]))):
+        initials = [(s.initial.x, s.initial.y, s.initial.theta) for s in scns]
+        if plant == "ideal":
+            results = runner.run_ideal_batch_metrics(scns[0], initials)
+        else:
+            results = runner.run_mujoco_batch_metrics(scns[0], initials, nthread=nthread)
         for r, res in zip(members, results):
-            records.append(_record(r, [dict(res, plant="ideal")], None))
+            records.append(_record(r, [dict(res, plant=plant)], None))
         return records
     (r,), (scn,) = members, scns
     runs = runner.run(scn)
@@ -398,7 +412,7 @@ def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers:
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = [pool.submit(run_task, t, str(out_dir), sweep.timeseries) for t in tasks[:stop_after]]
+            futs = [pool.submit(run_task, t, str(out_dir), sweep.timeseries, 1) for t in tasks[:stop_after]]
             for fut in as_completed(futs):
                 handle(fut.result())
     else:
@@ -424,7 +438,7 @@ def _execute_dask(tasks, out_dir, timeseries, workers, scheduler, handle, stop_a
                                dashboard_address=None)  # fmt: skip
         client = Client(cluster)
     try:
-        futs = [client.submit(run_task, t, str(out_dir), timeseries, pure=False) for t in tasks[:stop_after]]
+        futs = [client.submit(run_task, t, str(out_dir), timeseries, 1, pure=False) for t in tasks[:stop_after]]
         for fut in as_completed(futs):
             handle(fut.result())
     finally:

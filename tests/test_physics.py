@@ -197,3 +197,25 @@ def test_flipped_robot_is_detected():
     tr, _ = physics(2000, cfg, u=(0.0, 0.0))
     assert not tr.ok and "flipped" in tr.failure.reason
     assert math.isfinite(tr.failure.t)
+
+
+def test_batched_physics_equals_single_runs_member_by_member():
+    # mujoco.batch.Batch members against MujocoPlant one by one, same controller (the smooth
+    # "physics" preset), case 2 forces through servo_inverse
+    scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
+                        ["plant=mujoco", "duration=3.0", "disturbance.preset=case2", "mujoco.friction=1.0"])  # fmt: skip
+    ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (2.0, 0.2, -0.1)]
+    batch = runner.run_mujoco_batch_metrics(scn, ics, nthread=2)
+    assert runner.batchable_physics(scn)
+    for ic, res in zip(ics, batch):
+        one = scenario.from_data({**scn.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))})
+        single = runner.run(one)[0]
+        assert (res["failure"] is None) == (single.status == "ok")
+        for k in ("x", "y", "theta", "z0", "z1", "z2"):
+            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), (ic, k)
+        for k, v in single.metrics.items():
+            got = res["metrics"][k]
+            if v is None or isinstance(v, bool):
+                assert got == v, (ic, k)
+            else:
+                assert got == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)

@@ -481,3 +481,199 @@ def _yaw_inertia(m: mujoco.MjModel, root: int) -> float:
         r = d.xipos[b] - origin
         total += Iw[2, 2] + m.body_mass[b] * (r[0] ** 2 + r[1] ** 2)
     return float(total)
+
+
+class MujocoPlantBatch:
+    """Many copies of the MuJoCo plant stepped together by ``mujoco.batch.Batch`` (C threads,
+    bound arrays), for sweeps: the controller runs vectorised over the members.
+
+    Same arguments as :class:`MujocoPlant`, with ``initial`` three arrays of shape (batch,), and
+    ``nthread`` threads (0: all CPUs). ``step`` returns the new chained state and a mask of the
+    members that failed this step (as :class:`~ftctrl.plants.ideal.IdealPlantBatch`). Raw
+    ``mujoco.forces`` are not supported here (run those scenarios one by one). Physics metrics
+    (peak torque, saturation time, slip) are accumulated as the members run.
+    """
+
+    name = "mujoco"
+
+    def __init__(self, cfg: MujocoSpec, initial, disturbance, dt, n_steps, theta_margin=1e-3, state_limit=1e6, nthread=0):
+        if cfg.forces:
+            raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
+        import mujoco.batch
+
+        self.proto = MujocoPlant(cfg, (0.0, 0.0, 0.0), disturbance, dt, n_steps, theta_margin, state_limit)
+        p = self.proto
+        self.cfg, self.dt, self.n_steps, self.n_sub = cfg, p.dt, p.n_steps, p.n_sub
+        self.theta_max, self.state_limit = p.theta_max, state_limit
+        self.x0, self.y0, self.th0 = (np.asarray(v, dtype=float) for v in initial)
+        self.batch = self.x0.shape[0]
+        self.sim = mujoco.batch.Batch(p.model, self.batch, nthread=nthread, persistent=True)
+        self.qpos, self.qvel, self.ctrl = self.sim.bind("qpos"), self.sim.bind("qvel"), self.sim.bind("ctrl")
+        self.xfrc, self.sens, self.time = self.sim.bind("xfrc_applied"), self.sim.bind("sensordata"), self.sim.bind("time")
+        self.act = self.sim.bind("act") if p.model.na else None
+        self.soff = int(p.model.sensor(SENSORS[0]).adr[0])
+        self.D_at = p.D_at
+        self.reset()
+
+    def reset(self):
+        p, sim = self.proto, self.sim
+        sim.reset()
+        self.ctrl[:] = 0.0
+        n_settle = int(round(self.cfg.settle_time / p.model.opt.timestep))
+        if n_settle:
+            sim.step(nstep=n_settle)
+        a = p.root_q
+        self.qpos[:, a] = self.x0
+        self.qpos[:, a + 1] = self.y0
+        self.qpos[:, a + 3] = np.cos(self.th0 / 2)
+        self.qpos[:, a + 4] = 0.0
+        self.qpos[:, a + 5] = 0.0
+        self.qpos[:, a + 6] = np.sin(self.th0 / 2)
+        self.qvel[:] = 0.0
+        self.time[:] = 0.0
+        if self.act is not None:
+            self.act[:] = 0.0
+        sim.forward()
+        B = self.batch
+        self._odo = [self.x0.copy(), self.y0.copy(), self.th0.copy()]
+        self._enc = (self.qpos[:, p.geo.qadr_l].copy(), self.qpos[:, p.geo.qadr_r].copy())
+        self._rng = np.random.default_rng(self.cfg.noise.seed)
+        self._pose = (self.x0.copy(), self.y0.copy(), self.th0.copy())
+        self._bad = np.full((3, B), np.nan)
+        self._reasons = [""] * B
+        self.acc = {k: np.zeros(B) for k in ("peak_torque", "sat_steps", "peak_lat", "lat2", "peak_long", "rows")}
+        self._theta_fb = self.th0.copy()
+        return self._feedback(np.ones(B, dtype=bool))[0]
+
+    def _true_pose(self):
+        a = self.proto.root_q
+        q = self.qpos
+        w, qx, qy, qz = q[:, a + 3], q[:, a + 4], q[:, a + 5], q[:, a + 6]
+        return q[:, a].copy(), q[:, a + 1].copy(), np.arctan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)), qx, qy
+
+    def _feedback(self, alive):
+        if self.cfg.feedback == "odometry":
+            x, y, th = (v.copy() for v in self._odo)
+        else:
+            x, y, th = (v.copy() for v in self._pose)
+        nz = self.cfg.noise
+        if nz.position_std > 0 or nz.heading_std > 0:
+            e = self._rng.standard_normal(3)  # the same draws as a single run with this seed
+            x += nz.position_std * e[0]
+            y += nz.position_std * e[1]
+            th += nz.heading_std * e[2]
+        self._theta_fb = np.where(alive, th, self._theta_fb)
+        singular = alive & ~(np.abs(th) <= self.theta_max)
+        return (x, y, np.tan(th)), singular
+
+    def _wheel_commands(self, v, om):
+        """Vectorised :meth:`DiffDrive.wheel_commands` (same rules)."""
+        d = self.proto.drive
+        R, h, wm = d.radius, 0.5 * d.track, d.w_max
+        wl, wr = (v - h * om) / R, (v + h * om) / R
+        sat = (np.abs(wl) > wm) | (np.abs(wr) > wm)
+        if not sat.any():
+            return wl, wr, sat
+        if d.saturation == "scale":
+            k = np.where(sat, wm / np.maximum(np.maximum(np.abs(wl), np.abs(wr)), 1e-300), 1.0)
+            return wl * k, wr * k, sat
+        if d.saturation == "omega_first":
+            om2 = np.copysign(np.minimum(np.abs(om), wm * R / h), om)
+            v2 = np.copysign(np.minimum(np.abs(v), wm * R - np.abs(om2) * h), v)
+        else:
+            v2 = np.copysign(np.minimum(np.abs(v), wm * R), v)
+            om2 = np.copysign(np.minimum(np.abs(om), (wm * R - np.abs(v2)) / h), om)
+        wl2, wr2 = np.clip((v2 - h * om2) / R, -wm, wm), np.clip((v2 + h * om2) / R, -wm, wm)
+        return np.where(sat, wl2, wl), np.where(sat, wr2, wr), sat
+
+    def step(self, k, u0, u1, alive):
+        p, geo = self.proto, self.proto.geo
+        c = np.cos(self._theta_fb)
+        v_cmd, om_cmd = u0 / c, u1 * c * c
+        wl_c, wr_c, sat = self._wheel_commands(v_cmd, om_cmd)
+        self.ctrl[:, geo.act_l] = wl_c
+        self.ctrl[:, geo.act_r] = wr_c
+        s = self.sens[:, self.soff : self.soff + N_SENSORDATA]
+        vx, vy, gz, wl, wr, tl, tr = s[:, 0], s[:, 1], s[:, 5], s[:, 8], s[:, 9], s[:, 10], s[:, 11]
+        h = 0.5 * geo.track
+        a = self.acc
+        on = alive.astype(float)
+        a["peak_torque"] = np.maximum(a["peak_torque"], np.where(alive, np.maximum(np.abs(tl), np.abs(tr)), 0.0))
+        a["sat_steps"] += sat * on
+        a["peak_lat"] = np.maximum(a["peak_lat"], np.where(alive, np.abs(vy), 0.0))
+        a["lat2"] += vy * vy * on
+        slip = np.maximum(np.abs(geo.radius * wl - (vx - gz * h)), np.abs(geo.radius * wr - (vx + gz * h)))
+        a["peak_long"] = np.maximum(a["peak_long"], np.where(alive, slip, 0.0))
+        a["rows"] += on
+        if p._use_d:
+            th = self._pose[2]
+            d0, d1, r0, r1 = (w[k] for w in p._wrench)
+            cc, ss = np.cos(th), np.sin(th)
+            F = p.m_eff * (r0 / cc) + p.b_v * (d0 / cc)
+            tau = p.I_eff * (r1 * cc * cc) + p.b_w * (d1 * cc * cc)
+            self.xfrc[:, p.chassis, 0] = F * cc
+            self.xfrc[:, p.chassis, 1] = F * ss
+            self.xfrc[:, p.chassis, 5] = tau
+        ids = np.flatnonzero(alive)
+        failed_now = np.zeros(self.batch, dtype=bool)
+        try:
+            self.sim.step(ids, nstep=self.n_sub)
+        except mujoco.batch.SimulationError as err:
+            for i in err.ids:
+                failed_now[i] = True
+                self._reasons[i] = f"MuJoCo error: {self.sim.error(i)}"
+        x, y, th, qx, qy = self._true_pose()
+        bad = alive & ~failed_now & ~((np.abs(x) <= self.state_limit) & (np.abs(y) <= self.state_limit))
+        for i in np.flatnonzero(bad):
+            finite = math.isfinite(x[i]) and math.isfinite(y[i])
+            self._reasons[i] = "non-finite MuJoCo state (NaN or inf)" if not finite else (
+                f"state blow-up: |x| or |y| > state_limit = {self.state_limit:g} m")  # fmt: skip
+        failed_now |= bad
+        flipped = alive & ~failed_now & (1.0 - 2.0 * (qx * qx + qy * qy) < 0.5)
+        for i in np.flatnonzero(flipped):
+            self._reasons[i] = "robot flipped (chassis tilted more than 60 degrees)"
+        failed_now |= flipped
+        keep = alive & ~failed_now
+        self._pose = tuple(np.where(keep, new, old) for new, old in zip((x, y, th), self._pose))
+        if self.cfg.feedback == "odometry":
+            self._update_odometry(keep)
+        z, singular = self._feedback(keep)
+        singular &= keep
+        for i in np.flatnonzero(singular):
+            self._reasons[i] = (f"tan(theta) singularity: |theta| > pi/2 - theta_margin = {self.theta_max:.6g} rad "
+                                "(feedback heading)")  # fmt: skip
+        failed_now |= singular
+        for i in np.flatnonzero(failed_now):
+            self._bad[:, i] = (x[i], y[i], th[i])
+        return z, failed_now
+
+    def _update_odometry(self, keep):
+        geo = self.proto.geo
+        ql, qr = self.qpos[:, geo.qadr_l].copy(), self.qpos[:, geo.qadr_r].copy()
+        dl, dr = ql - self._enc[0], qr - self._enc[1]
+        self._enc = (ql, qr)
+        R, L = geo.radius, geo.track
+        ds, dth = 0.5 * R * (dl + dr), R * (dr - dl) / L
+        x, y, th = self._odo
+        mid = th + 0.5 * dth
+        new = (x + ds * np.cos(mid), y + ds * np.sin(mid), (th + dth + math.pi) % (2 * math.pi) - math.pi)
+        self._odo = [np.where(keep, n, o) for n, o in zip(new, self._odo)]
+
+    def failure_state(self, i: int) -> tuple[str, dict]:
+        x, y, th = (float(v) for v in self._bad[:, i])
+        return self._reasons[i], {"x": x, "y": y, "theta": th, "theta_feedback": float(self._theta_fb[i])}
+
+    def true_final(self, i: int) -> dict[str, float]:
+        return {"x": float(self._pose[0][i]), "y": float(self._pose[1][i]), "theta": float(self._pose[2][i])}
+
+    def physics_metrics(self, i: int) -> dict[str, float]:
+        """The physics keys of :func:`ftctrl.metrics.physics_metrics` for member ``i``."""
+        a, n = self.acc, max(self.acc["rows"][i], 1.0)
+        return {
+            "peak_torque": float(a["peak_torque"][i]),
+            "time_in_saturation": float(a["sat_steps"][i] * self.dt),
+            "saturation_fraction": float(a["sat_steps"][i] / n),
+            "peak_slip_lateral": float(a["peak_lat"][i]),
+            "rms_slip_lateral": float(math.sqrt(a["lat2"][i] / n)),
+            "peak_slip_long": float(a["peak_long"][i]),
+        }
