@@ -7,7 +7,7 @@ settling time, and the fixed-time bound T1 + T_z0 the gains imply. The paper's c
 runs do not settle or settle later than the bound. Also reports the sweep's wall time (the
 issue's target: under 30 s for these 1,000 runs, metrics and table included).
 
-Writes benchmarks/results/fixed_time.json, docs/fixed_time.md and docs/figures/fixed_time.png.
+Writes benchmarks/results/fixed_time.json, docs/benchmarks.md and docs/figures/fixed_time.png.
 Run: ``.venv/bin/python benchmarks/fixed_time.py [--workers N]``.
 """
 
@@ -28,6 +28,9 @@ import pyarrow.parquet as pq
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _docs import write_section  # noqa: E402
 
 from ftctrl import sweep  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
@@ -74,8 +77,8 @@ def main():
            "T1 + T_z0 implied by the gains (docs/metrics.md).", "", markdown_table(headers, table), ""]  # fmt: skip
     if fig:
         doc += ["![settling time against initial radius](figures/fixed_time.png)", ""]
-    (ROOT / "docs" / "fixed_time.md").write_text("\n".join(doc))
-    print("wrote benchmarks/results/fixed_time.json and docs/fixed_time.md")
+    write_section("fixed_time", "\n".join(doc).replace("# ", "## ", 1))
+    print("wrote benchmarks/results/fixed_time.json and docs/benchmarks.md")
 
 
 def _figure(rows) -> bool:

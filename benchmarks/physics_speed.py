@@ -11,7 +11,7 @@ Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
   against threads x raw single-thread ``mj_step``;
 - where the rest goes: a cProfile of one closed-loop run (top functions by own time).
 
-Writes benchmarks/results/physics_speed.json and the section of docs/physics_speed.md.
+Writes benchmarks/results/physics_speed.json and the section of docs/benchmarks.md.
 Run: ``.venv/bin/python benchmarks/physics_speed.py [--quick]``.
 """
 
@@ -32,6 +32,9 @@ import mujoco
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _docs import write_section  # noqa: E402
 
 from ftctrl import runner, scenario  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
@@ -207,8 +210,8 @@ def main():
         markdown_table(["function", "calls", "own time [s]", "share"], prof_rows),
         "",
     ]
-    (ROOT / "docs" / "physics_speed.md").write_text("\n".join(doc))
-    print(f"\nwrote benchmarks/results/physics_speed.json and docs/physics_speed.md ({wall:.1f} s)")
+    write_section("physics_speed", "\n".join(doc).replace("# ", "## ", 1))
+    print(f"\nwrote benchmarks/results/physics_speed.json and docs/benchmarks.md ({wall:.1f} s)")
 
 
 if __name__ == "__main__":

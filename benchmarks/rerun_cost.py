@@ -5,7 +5,7 @@ For each case: the run without a recorder, and the same run streaming into a sav
 being the logging cost. Cases: the ideal plant at control_dt = 1e-4 (120,000 rows; logged at
 1 kHz, and at every row), and both plants at control_dt = 1e-3 (12,000 rows each).
 
-Writes benchmarks/results/rerun_cost.json and docs/rerun_cost.md.
+Writes benchmarks/results/rerun_cost.json and docs/benchmarks.md.
 Run: ``.venv/bin/python benchmarks/rerun_cost.py [--quick]``.
 """
 
@@ -23,6 +23,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _docs import write_section  # noqa: E402
 
 from ftctrl import runner, scenario  # noqa: E402
 from ftctrl.recording import Recorder, RobotShape  # noqa: E402
@@ -95,8 +98,8 @@ def main():
         markdown_table(headers, rows),
         "",
     ]
-    (ROOT / "docs" / "rerun_cost.md").write_text("\n".join(doc))
-    print(f"\nwrote benchmarks/results/rerun_cost.json and docs/rerun_cost.md ({wall:.1f} s)")
+    write_section("rerun_cost", "\n".join(doc).replace("# ", "## ", 1))
+    print(f"\nwrote benchmarks/results/rerun_cost.json and docs/benchmarks.md ({wall:.1f} s)")
 
 
 if __name__ == "__main__":

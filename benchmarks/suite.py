@@ -7,7 +7,7 @@
   and phase, friction, payload and sensor noise on the MuJoCo robot (``physics`` preset):
   success rate, settling-time distribution, failures, and success rate by friction and payload.
 
-Writes benchmarks/results/{compare,robustness}.json, docs/compare.md, docs/robustness.md and
+Writes benchmarks/results/{compare,robustness}.json, the compare and robustness sections of docs/benchmarks.md and
 docs/figures/robustness.png. Run: ``.venv/bin/python benchmarks/suite.py [--workers 2]``.
 """
 
@@ -29,6 +29,9 @@ import pyarrow.parquet as pq
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _docs import write_section  # noqa: E402
 
 from ftctrl import sweep  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
@@ -157,7 +160,7 @@ def main():
            "unicycle model (7), mujoco = the warehouse_amr robot. Medians over the three initial conditions; failed runs "
            "count in 'failed' and keep the metrics of their completed part.", "",
            markdown_table(headers, table), "", f"Failure reasons: {dict(reasons)}.", ""]  # fmt: skip
-    (ROOT / "docs" / "compare.md").write_text("\n".join(doc))
+    write_section("compare", "\n".join(doc).replace("# ", "## ", 1))
 
     sw, summary, by, reasons, wall, rows = robustness(args.workers)
     print(text_table(["quantity", "value"], summary))
@@ -179,8 +182,8 @@ def main():
            f"Failure reasons: {dict(reasons)}.", ""]  # fmt: skip
     if fig:
         doc += ["![robustness](figures/robustness.png)", ""]
-    (ROOT / "docs" / "robustness.md").write_text("\n".join(doc))
-    print("wrote benchmarks/results/{compare,robustness}.json, docs/compare.md, docs/robustness.md")
+    write_section("robustness", "\n".join(doc).replace("# ", "## ", 1))
+    print("wrote benchmarks/results/{compare,robustness}.json and docs/benchmarks.md")
 
 
 if __name__ == "__main__":
