@@ -7,7 +7,7 @@ Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
   feedback), ``runner.run_mujoco`` on a 12 s run at control_dt = 1 ms (one physics step per
   control step), without and with the paper's disturbance (case 1) and with odometry feedback;
 - batched: ``mujoco.batch.Batch.step`` alone and the batched closed loop (``MujocoPlantBatch``,
-  controller vectorised over the members, metrics streamed) at nsim 64 and 256 on all CPUs,
+  controller vectorised over the members, metrics streamed) at nsim 256 and 1024 on all CPUs,
   against threads x raw single-thread ``mj_step``;
 - where the rest goes: a cProfile of one closed-loop run (top functions by own time).
 
@@ -84,7 +84,7 @@ def closed_loop(reps, overrides):
     return times, status, n, plant.n_sub
 
 
-def batch_raw(nsim, nthread, reps, nstep=2000):
+def batch_raw(nsim, nthread, reps, nstep=1000):
     import mujoco.batch
 
     m = mujoco.MjModel.from_xml_path(str(SCENE))
@@ -99,15 +99,16 @@ def batch_raw(nsim, nthread, reps, nstep=2000):
     return times, nsim * nstep
 
 
-def batch_closed_loop(nsim, nthread, reps, duration=2.0):
+def batch_closed_loop(nsim, nthread, reps, duration=1.0):
     scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
                         ["plant=mujoco", f"duration={duration}", "mujoco.friction=1.0"])  # fmt: skip
     rng = __import__("numpy").random.default_rng(5)
     ics = [(1.0 + 0.5 * rng.uniform(), 0.5 * rng.uniform(-1, 1), 0.2 * rng.uniform(-1, 1)) for _ in range(nsim)]
     times = []
     for _ in range(reps):
+        plant = runner.make_mujoco_plant_batch(scn, ics, nthread)  # build and settling excluded
         t0 = time.perf_counter()
-        runner.run_mujoco_batch_metrics(scn, ics, nthread=nthread)
+        runner.run_mujoco_batch_metrics(scn, ics, nthread=nthread, plant=plant)
         times.append(time.perf_counter() - t0)
     return times, nsim * scn.n_steps
 
@@ -158,7 +159,7 @@ def main():
             [label, status, phys_steps, min(times), med, phys_steps / min(times), (phys_steps / min(times)) / (N / raw_best)]
         )
     threads = os.cpu_count() or 1
-    for nsim in (64, 256):
+    for nsim in (256, 1024):
         bt, steps = batch_raw(nsim, threads, reps)
         rows.append([f"raw mujoco.batch.Batch.step, nsim {nsim}, {threads} threads", "-", steps, min(bt), statistics.median(bt),
                      steps / min(bt), (steps / min(bt)) / (threads * N / raw_best)])  # fmt: skip

@@ -10,8 +10,9 @@ Rows (12 s runs unless noted; "state-steps" = members x control steps):
   RK45 (rtol 1e-3) with the law evaluated continuously over 6 s (past the T1 switch, where the
   sign terms force tiny steps; capped at 60 s of wall time), and ``solve_ivp`` called once per
   1e-4 s hold (the same zero-order hold as ftctrl) over 1 s; reported per simulated second;
-- raw ``mj_step`` single thread, and ``mujoco.batch.Batch`` with nsim 256 on all threads;
-- ftctrl physics single (1 ms control = 1 physics step) and batched (nsim 256, all threads).
+- raw ``mj_step`` single thread, and ``mujoco.batch.Batch`` with nsim 1024 on all threads;
+- ftctrl physics single (1 ms control = 1 physics step) and batched (nsim 1024, all threads),
+  plant build and settling excluded.
 
 Writes benchmarks/results/speed.json and the ``speed`` section of docs/benchmarks.md.
 Run: ``.venv/bin/python benchmarks/speed.py`` (scipy optional: ``pip install scipy``).
@@ -19,6 +20,7 @@ Run: ``.venv/bin/python benchmarks/speed.py`` (scipy optional: ``pip install sci
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -134,7 +136,6 @@ def main():
     w, _ = best(lambda: runner.run_ideal_batch_metrics(scn, ics[:1000]), reps=1)
     rows.append(["ftctrl ideal batched, 1,000 members, 1 process", "12 s", "120M state-steps", w / scn.duration,
                  1000 * 120000 / w, (w / scn.duration) / ours])  # fmt: skip
-    scipy_rows(rows, ours)
 
     m = mujoco.MjModel.from_xml_path(str(SCENE))
     d = mujoco.MjData(m)
@@ -147,30 +148,44 @@ def main():
 
     w_raw, _ = best(raw)
     rows.append(["raw mj_step, 1 thread", "12 s", "12,000 steps", w_raw / 12.0, n / w_raw, None])
-    nsim = 256
+    nsim = 1024
     b = mujoco.batch.Batch(m, nsim, nthread=threads, persistent=True)
     b.bind("ctrl")[:] = [8.0, 10.0]
 
     def braw():
-        for _ in range(2000):
+        for _ in range(1000):
             b.step(nstep=1)
 
     w_braw, _ = best(braw)
-    rows.append([f"raw mujoco.batch.Batch, nsim {nsim}, {threads} threads", "2 s", f"{nsim * 2000:,} steps", None,
-                 nsim * 2000 / w_braw, None])  # fmt: skip
+    del b, braw  # a live persistent Batch keeps its worker threads: free it before the next measurement
+    gc.collect()
+    rows.append([f"raw mujoco.batch.Batch, nsim {nsim}, {threads} threads", "1 s", f"{nsim * 1000:,} steps", None,
+                 nsim * 1000 / w_braw, None])  # fmt: skip
     pscn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml", ["plant=mujoco", "mujoco.friction=1.0"])
     plant = runner.make_mujoco_plant(pscn)
-    w, _ = best(lambda: runner.run_mujoco(pscn, runner.make_mujoco_plant(pscn)), reps=3)
-    del plant
+    sw_ = []
+    for _ in range(3):
+        plant = runner.make_mujoco_plant(pscn)  # build and settling excluded
+        t0 = time.perf_counter()
+        runner.run_mujoco(pscn, plant)
+        sw_.append(time.perf_counter() - t0)
+    w = min(sw_)
     rows.append(["ftctrl physics single (1 physics step per control step)", "12 s", "12,000 steps", w / 12.0, 12000 / w,
                  None])  # fmt: skip
     bscn = scenario.load(
         ROOT / "scenarios" / "physics_low_friction.yaml", ["plant=mujoco", "mujoco.friction=1.0", "duration=2.0"]
     )
     bics = [(1.0 + 0.5 * rng.uniform(), 0.5 * rng.uniform(-1, 1), 0.2 * rng.uniform(-1, 1)) for _ in range(nsim)]
-    w, _ = best(lambda: runner.run_mujoco_batch_metrics(bscn, bics, nthread=threads), reps=2)
-    rows.append([f"ftctrl physics batched, nsim {nsim}, {threads} threads", "2 s", f"{nsim * 2000:,} steps", None,
-                 nsim * 2000 / w, None])  # fmt: skip
+    bw = []
+    for _ in range(2):
+        bplant = runner.make_mujoco_plant_batch(bscn, bics, threads)  # build and settling excluded
+        t0 = time.perf_counter()
+        runner.run_mujoco_batch_metrics(bscn, bics, nthread=threads, plant=bplant)
+        bw.append(time.perf_counter() - t0)
+    w = min(bw)
+    rows.append([f"ftctrl physics batched, nsim {nsim}, {threads} threads", "1 s", f"{nsim * 1000:,} steps", None,
+                 nsim * 1000 / w, None])  # fmt: skip
+    scipy_rows(rows, ours)  # last: importing and running scipy slowed later threaded runs in the same process
     headers = ["what", "horizon", "work", "wall per simulated s [s]", "(state-)steps/s", "wall / ftctrl ideal single"]
     print(text_table(headers, rows))
     phys_single = next(r[4] for r in rows if r[0].startswith("ftctrl physics single"))
@@ -179,7 +194,7 @@ def main():
     ratios = {
         "physics single / raw mj_step": phys_single / (n / w_raw),
         f"physics batched / ({threads} x raw mj_step)": phys_batch / (threads * n / w_raw),
-        f"raw Batch / ({threads} x raw mj_step)": (nsim * 2000 / w_braw) / (threads * n / w_raw),
+        f"raw Batch / ({threads} x raw mj_step)": (nsim * 1000 / w_braw) / (threads * n / w_raw),
         "ideal batched state-steps/s (1 process), millions": ideal_batch / 1e6,
     }
     for k, v in ratios.items():

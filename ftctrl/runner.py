@@ -89,20 +89,26 @@ def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = 1000) -> 
     return simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
 
 
-def run_mujoco_batch_metrics(scn: Scenario, initials, nthread: int = 0, block_rows: int = 1000) -> list[dict]:
+def make_mujoco_plant_batch(scn: Scenario, initials, nthread: int = 0):
+    """The batched physics plant (built, settled and placed; raises ConfigError like the single one)."""
+    from .plants.physics import MujocoPlantBatch
+
+    xs, ys, ths = zip(*initials)
+    return MujocoPlantBatch(
+        scn.mujoco, (xs, ys, ths), scn.disturbance.build(), scn.control_dt, scn.n_steps, scn.failure.theta_margin,
+        scn.failure.state_limit, nthread,
+    )  # fmt: skip
+
+
+def run_mujoco_batch_metrics(scn: Scenario, initials, nthread: int = 0, block_rows: int = 1000, plant=None) -> list[dict]:
     """Like :func:`run_ideal_batch_metrics` on the MuJoCo plant, with ``mujoco.batch.Batch``.
 
     Needs ground-truth feedback without noise (the streamed metrics use the chained state the
     controller sees, which is then the true pose); other settings run one by one.
     """
-    from .plants.physics import MujocoPlantBatch
-
     controller = scn.controller.build()
-    xs, ys, ths = zip(*initials)
     dist = scn.disturbance.build()
-    plant = MujocoPlantBatch(
-        scn.mujoco, (xs, ys, ths), dist, scn.control_dt, scn.n_steps, scn.failure.theta_margin, scn.failure.state_limit, nthread
-    )
+    plant = plant if plant is not None else make_mujoco_plant_batch(scn, initials, nthread)
     names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
     acc = metrics.BatchMetrics(
         plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller,

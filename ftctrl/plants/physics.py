@@ -324,6 +324,8 @@ class MujocoPlant(Plant):
 
     # --- state -------------------------------------------------------------------------------
     def reset(self):
+        if getattr(self, "_fresh", False):  # built (or reset) and not stepped since: nothing to redo
+            return self._z
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         qa = self.root_q
@@ -347,6 +349,7 @@ class MujocoPlant(Plant):
         self._pose = (x, y, th)
         self._theta_fb = th
         self._z = self._feedback()
+        self._fresh = True
         return self._z
 
     def true_pose(self) -> tuple[float, float, float]:
@@ -390,6 +393,7 @@ class MujocoPlant(Plant):
         return {"x": x, "y": y, "theta": th, "theta_feedback": self._theta_fb, "t": float(self.data.time)}
 
     def step(self, k, u0, u1):
+        self._fresh = False
         geo = self.geo
         v_cmd, om_cmd = self.drive.chained_to_body(u0, u1, self._theta_fb)  # (8) inverted
         wl_c, wr_c, sat = self.drive.wheel_commands(v_cmd, om_cmd)
@@ -516,6 +520,8 @@ class MujocoPlantBatch:
         self.reset()
 
     def reset(self):
+        if getattr(self, "_fresh", False):
+            return self._z0
         p, sim = self.proto, self.sim
         sim.reset()
         self.ctrl[:] = 0.0
@@ -543,7 +549,9 @@ class MujocoPlantBatch:
         self._reasons = [""] * B
         self.acc = {k: np.zeros(B) for k in ("peak_torque", "sat_steps", "peak_lat", "lat2", "peak_long", "rows")}
         self._theta_fb = self.th0.copy()
-        return self._feedback(np.ones(B, dtype=bool))[0]
+        self._z0 = self._feedback(np.ones(B, dtype=bool))[0]
+        self._fresh = True
+        return self._z0
 
     def _true_pose(self):
         a = self.proto.root_q
@@ -587,6 +595,7 @@ class MujocoPlantBatch:
         return np.where(sat, wl2, wl), np.where(sat, wr2, wr), sat
 
     def step(self, k, u0, u1, alive):
+        self._fresh = False
         p, geo = self.proto, self.proto.geo
         c = np.cos(self._theta_fb)
         v_cmd, om_cmd = u0 / c, u1 * c * c
@@ -614,14 +623,19 @@ class MujocoPlantBatch:
             self.xfrc[:, p.chassis, 0] = F * cc
             self.xfrc[:, p.chassis, 1] = F * ss
             self.xfrc[:, p.chassis, 5] = tau
-        ids = np.flatnonzero(alive)
         failed_now = np.zeros(self.batch, dtype=bool)
         try:
-            self.sim.step(ids, nstep=self.n_sub)
+            # stepping every member is ~1.5x faster than passing ids, so finished members keep
+            # stepping (their results are ignored) until a quarter of the batch has failed
+            if np.count_nonzero(alive) * 4 >= 3 * self.batch:
+                self.sim.step(nstep=self.n_sub)
+            else:
+                self.sim.step(np.flatnonzero(alive), nstep=self.n_sub)
         except mujoco.batch.SimulationError as err:
             for i in err.ids:
-                failed_now[i] = True
-                self._reasons[i] = f"MuJoCo error: {self.sim.error(i)}"
+                if alive[i]:
+                    failed_now[i] = True
+                    self._reasons[i] = f"MuJoCo error: {self.sim.error(i)}"
         x, y, th, qx, qy = self._true_pose()
         bad = alive & ~failed_now & ~((np.abs(x) <= self.state_limit) & (np.abs(y) <= self.state_limit))
         for i in np.flatnonzero(bad):
