@@ -152,12 +152,12 @@ def main():
     b = mujoco.batch.Batch(m, nsim, nthread=threads, persistent=True)
     b.bind("ctrl")[:] = [8.0, 10.0]
 
-    def braw():
+    def braw(batch):
         for _ in range(1000):
-            b.step(nstep=1)
+            batch.step(nstep=1)
 
-    w_braw, _ = best(braw)
-    del b, braw  # a live persistent Batch keeps its worker threads: free it before the next measurement
+    w_braw, _ = best(lambda: braw(b))
+    b = None  # free the persistent Batch (and its worker threads) before the next measurement
     gc.collect()
     rows.append([f"raw mujoco.batch.Batch, nsim {nsim}, {threads} threads", "1 s", f"{nsim * 1000:,} steps", None,
                  nsim * 1000 / w_braw, None])  # fmt: skip
