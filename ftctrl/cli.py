@@ -175,13 +175,16 @@ def cmd_keys(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .plotting import PlottingUnavailable, plot_results
+    from .plotting import PlottingUnavailable, plot_results, plot_sweep
 
     d = Path(args.results)
-    if not (d / "summary.json").exists():
-        raise ConfigError("", "a results directory with summary.json (from ftctrl run)", str(d), source=str(d))
+    is_sweep = (d / "results.parquet").exists()
+    if not (d / "summary.json").exists() and not is_sweep:
+        raise ConfigError("", "a results directory (summary.json from ftctrl run, or results.parquet from ftctrl sweep)",
+                          str(d), source=str(d))  # fmt: skip
     try:
-        paths = plot_results(d, Path(args.out) if args.out else None)
+        plot = plot_sweep if is_sweep else plot_results
+        paths = plot(d, Path(args.out) if args.out else None)
     except PlottingUnavailable as err:
         print(f"error: ftctrl plot: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -249,8 +252,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--workers", type=int, default=1, help="worker processes (local: a process pool)")
     sp.set_defaults(func=cmd_sweep)
 
-    sp = sub.add_parser("plot", help="PNG figures from a results directory (needs matplotlib)")
-    sp.add_argument("results", help="results directory written by ftctrl run")
+    sp = sub.add_parser("plot", help="PNG figures from a run or sweep results directory (needs matplotlib)")
+    sp.add_argument("results", help="results directory written by ftctrl run or ftctrl sweep")
     sp.add_argument("--out", help="figure directory (default RESULTS/figures)")
     sp.set_defaults(func=cmd_plot)
 

@@ -133,3 +133,85 @@ def plot_results(results_dir: Path, out: Path | None = None) -> list[Path]:
         plt.close(fig)
         written.append(out / "overlay.png")
     return written
+
+
+def plot_sweep(results_dir: Path, out: Path | None = None) -> list[Path]:
+    """Figures of a sweep directory (``results.parquet``), into ``DIR/figures``:
+
+    - ``settling_vs_radius.png``: settling time against initial radius (sweeps with an
+      ``initial`` axis), per controller, with the fixed-time bound drawn;
+    - ``settling_hist.png``: histogram of settling times per plant, never-settled counted;
+    - ``success_bars.png``: settled fraction and median settling time per controller, case and
+      plant (when those are axes).
+    """
+    plt = _plt()
+    rows = pq.read_table(Path(results_dir) / "results.parquet").to_pylist()
+    out = Path(out) if out else Path(results_dir) / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def ctrl_of(r):
+        return r.get("controller.name") or "run"
+
+    ctrls = sorted({ctrl_of(r) for r in rows})
+    palette = ["#4682dc", "#2ca02c", "#eb781e", "#9467bd", "#8c564b"]
+    colour = {c: palette[i % len(palette)] for i, c in enumerate(ctrls)}
+    horizon = max((r.get("duration_simulated") or 0.0) for r in rows) if rows else 0.0
+    if rows and "initial.radius" in rows[0]:
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        for c in ctrls:
+            sel = [r for r in rows if ctrl_of(r) == c]
+            xs = [r["initial.radius"] for r in sel]
+            ys = [r["settling_time"] if r["settling_time"] is not None else horizon * 1.04 for r in sel]
+            ax.scatter(xs, ys, s=8, alpha=0.5, color=colour[c], label=f"{c} (not settled or failed: at {horizon * 1.04:.1f} s)")
+            b = sel[0].get("fixed_time_bound")
+            if b is not None and np.isfinite(b):
+                ax.axhline(b, color=colour[c], ls="--", lw=1, label=f"{c} bound T1 + T_z0 = {b:.3g} s")
+        ax.set_xscale("log")
+        ax.set_xlabel("initial radius [m]")
+        ax.set_ylabel("settling time [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        ax.set_title("settling time against initial magnitude")
+        fig.tight_layout()
+        fig.savefig(out / "settling_vs_radius.png", dpi=110)
+        plt.close(fig)
+        written.append(out / "settling_vs_radius.png")
+    plants = sorted({r["plant"] for r in rows})
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for p in plants:
+        st = [r["settling_time"] for r in rows if r["plant"] == p and r["status"] == "ok" and r["settling_time"] is not None]
+        n_bad = sum(1 for r in rows if r["plant"] == p) - len(st)
+        if st:
+            ax.hist(st, bins=20, alpha=0.6, color=COLOURS.get(p), label=f"{p}: {len(st)} settled, {n_bad} not")
+        else:
+            ax.plot([], [], color=COLOURS.get(p), label=f"{p}: none settled ({n_bad})")
+    ax.set_xlabel("settling time [s]")
+    ax.set_ylabel("runs")
+    ax.legend(fontsize=8)
+    ax.set_title("settling-time distribution")
+    fig.tight_layout()
+    fig.savefig(out / "settling_hist.png", dpi=110)
+    plt.close(fig)
+    written.append(out / "settling_hist.png")
+    groups = sorted({(ctrl_of(r), r.get("disturbance.preset") or "", r["plant"]) for r in rows})
+    if len(groups) > 1:
+        labels, frac, med = [], [], []
+        for g in groups:
+            sel = [r for r in rows if (ctrl_of(r), r.get("disturbance.preset") or "", r["plant"]) == g]
+            st = [r["settling_time"] for r in sel if r["status"] == "ok" and r["settling_time"] is not None]
+            labels.append(" ".join(x for x in g if x))
+            frac.append(len(st) / len(sel))
+            med.append(float(np.median(st)) if st else 0.0)
+        fig, axes = plt.subplots(2, 1, figsize=(max(8, 0.5 * len(groups)), 6), sharex=True)
+        xs = np.arange(len(groups))
+        axes[0].bar(xs, frac, color=[COLOURS.get(g[2], "#777777") for g in groups])
+        axes[0].set_ylabel("settled fraction")
+        axes[1].bar(xs, med, color=[COLOURS.get(g[2], "#777777") for g in groups])
+        axes[1].set_ylabel("median settling [s] (0: none)")
+        axes[1].set_xticks(xs, labels, rotation=60, ha="right", fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "success_bars.png", dpi=110)
+        plt.close(fig)
+        written.append(out / "success_bars.png")
+    return written

@@ -42,3 +42,20 @@ def test_report_embeds_figures(tmp_path):
         if line.startswith("![") and "](" in line:
             rel = line.split("](", 1)[1].rstrip(")")
             assert (tmp_path / rel).stat().st_size > 10_000, rel
+
+
+def test_plot_sweep_directory(tmp_path):
+    p = tmp_path / "s.yaml"
+    p.write_text(
+        "name: s\nbase: paper_case1_anftsmc\nset: {duration: 6.0, control_dt: 1.0e-3}\n"
+        "axes:\n  - grid: {controller.name: [anftsmc, defoort2016]}\n"
+        "  - initial: {radius: {logspace: [0, 1, 3]}, directions: 2, seed: 1, theta: [-0.5, 0.5]}\n"
+    )
+    out = tmp_path / "o"
+    assert cli.main(["sweep", str(p), "--out", str(out)]) == 0
+    assert cli.main(["plot", str(out)]) == 0
+    names = sorted(q.name for q in (out / "figures").iterdir())
+    assert names == ["settling_hist.png", "settling_vs_radius.png", "success_bars.png"]
+    for q in (out / "figures").iterdir():
+        w, h = png_size(q)
+        assert w > 300 and h > 300

@@ -96,10 +96,7 @@ def test_dask_local_cluster_matches_local(sweep_file, tmp_path):
 
 def test_physics_members_run_singly_with_comparison(tmp_path):
     p = tmp_path / "phys.yaml"
-    p.write_text(
-        "name: phys\nbase: physics_side_push\nset: {duration: 1.0}\n"
-        "axes:\n  - grid: {mujoco.friction: [1.0, 0.3]}\n"
-    )
+    p.write_text("name: phys\nbase: physics_side_push\nset: {duration: 1.0}\naxes:\n  - grid: {mujoco.friction: [1.0, 0.3]}\n")
     out = tmp_path / "o"
     assert cli.main(["sweep", str(p), "--out", str(out)]) == 0
     rows = table(out / "results.parquet")
