@@ -122,6 +122,16 @@ def scipy_rows(rows, ours_per_sim_s):
                  (wall / horizon) / ours_per_sim_s])  # fmt: skip
 
 
+def _warm(_):
+    import ftctrl.runner  # noqa: F401
+
+    return 0
+
+
+def _batch_chunk(path, ics):
+    return len(runner.run_ideal_batch_metrics(scenario.load(path), ics))
+
+
 def main():
     t_start = time.perf_counter()
     threads = os.cpu_count() or 1
@@ -185,17 +195,30 @@ def main():
     w = min(bw)
     rows.append([f"ftctrl physics batched, nsim {nsim}, {threads} threads", "1 s", f"{nsim * 1000:,} steps", None,
                  nsim * 1000 / w, None])  # fmt: skip
+    # the same 1,000 members split over one worker process per CPU (a warm pool: spawn excluded)
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=threads) as pool:
+        list(pool.map(_warm, range(threads)))
+        chunks = [ics[i::threads] for i in range(threads)]
+        t0 = time.perf_counter()
+        list(pool.map(_batch_chunk, [str(ROOT / "scenarios" / "paper_case1_anftsmc.yaml")] * threads, chunks))
+        w = time.perf_counter() - t0
+    rows.append([f"ftctrl ideal batched, 1,000 members, {threads} processes", "12 s", "120M state-steps", w / scn.duration,
+                 1000 * 120000 / w, (w / scn.duration) / ours])  # fmt: skip
     scipy_rows(rows, ours)  # last: importing and running scipy slowed later threaded runs in the same process
     headers = ["what", "horizon", "work", "wall per simulated s [s]", "(state-)steps/s", "wall / ftctrl ideal single"]
     print(text_table(headers, rows))
     phys_single = next(r[4] for r in rows if r[0].startswith("ftctrl physics single"))
     phys_batch = next(r[4] for r in rows if r[0].startswith("ftctrl physics batched"))
     ideal_batch = next(r[4] for r in rows if r[0].startswith("ftctrl ideal batched"))
+    ideal_batch_pp = next(r[4] for r in rows if r[0].startswith("ftctrl ideal batched") and "processes" in r[0])
     ratios = {
         "physics single / raw mj_step": phys_single / (n / w_raw),
         f"physics batched / ({threads} x raw mj_step)": phys_batch / (threads * n / w_raw),
         f"raw Batch / ({threads} x raw mj_step)": (nsim * 1000 / w_braw) / (threads * n / w_raw),
         "ideal batched state-steps/s (1 process), millions": ideal_batch / 1e6,
+        f"ideal batched state-steps/s ({threads} processes), millions": ideal_batch_pp / 1e6,
     }
     for k, v in ratios.items():
         print(f"{k}: {v:.3f}")

@@ -169,12 +169,15 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     failures: list[Failure | None] = [None] * B
     k0 = 0
     k = -1
+    all_alive = True
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
             u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
-            u0 = np.broadcast_to(u0, (B,))
-            u1 = np.broadcast_to(u1, (B,))
+            if np.ndim(u0) == 0:  # a constant input (e.g. A0 before T1) for every member
+                u0 = np.full(B, u0)
+            if np.ndim(u1) == 0:
+                u1 = np.full(B, u1)
             j = k - k0
             row = buf[j]
             alive_buf[j] = alive
@@ -192,7 +195,8 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
                     failures[i] = Failure(reason, (k + 1) * dt, state)
                     rows_of[i] = k + 1
                 alive &= ~failed_now
-            mem = tuple(np.where(alive, mn, mo) for mn, mo in zip(mem_next, mem))
+                all_alive = False
+            mem = mem_next if all_alive else tuple(np.where(alive, mn, mo) for mn, mo in zip(mem_next, mem))
             if j == block_rows - 1:
                 flush(k0, buf[: j + 1], alive_buf[: j + 1])
                 k0 = k + 1

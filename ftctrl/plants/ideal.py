@@ -214,10 +214,15 @@ class IdealPlantBatch(_IdealBase):
         lim = self.state_limit
         amax = self.z2_max if self.model == "chained" else self.theta_max
         ok = (np.abs(s[0]) <= lim) & (np.abs(s[1]) <= lim) & (np.abs(s[2]) <= amax)
-        failed_now = alive & ~ok
         keep = alive & ok
-        self._bad = tuple(np.where(failed_now, v, np.nan) for v in s)
-        self._s = tuple(np.where(keep, new, old) for new, old in zip(s, self._s))
+        if keep.all():  # the common case: nobody failed, nobody was frozen
+            failed_now = ~keep
+            self._s = s
+        else:
+            failed_now = alive & ~ok
+            if failed_now.any():
+                self._bad = tuple(np.where(failed_now, v, np.nan) for v in s)
+            self._s = tuple(np.where(keep, new, old) for new, old in zip(s, self._s))
         return self.chained_state(), failed_now
 
     def columns(self, z, start: int, stop: int, member: int) -> dict:
