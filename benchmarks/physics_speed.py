@@ -44,7 +44,8 @@ SCENE = ROOT / "models" / "warehouse_amr" / "scene.xml"
 N = 12000
 
 
-def raw_per_call(reps):
+def _raw(reps, step):
+    """Best-of-``reps`` timings of ``step(model, data)`` from a reset robot driving an arc."""
     m = mujoco.MjModel.from_xml_path(str(SCENE))
     d = mujoco.MjData(m)
     times = []
@@ -52,23 +53,21 @@ def raw_per_call(reps):
         mujoco.mj_resetData(m, d)
         d.ctrl[:] = [8.0, 10.0]
         t0 = time.perf_counter()
-        for _ in range(N):
-            mujoco.mj_step(m, d)
+        step(m, d)
         times.append(time.perf_counter() - t0)
     return times
+
+
+def raw_per_call(reps):
+    def step(m, d):
+        for _ in range(N):
+            mujoco.mj_step(m, d)
+
+    return _raw(reps, step)
 
 
 def raw_nstep(reps):
-    m = mujoco.MjModel.from_xml_path(str(SCENE))
-    d = mujoco.MjData(m)
-    times = []
-    for _ in range(reps):
-        mujoco.mj_resetData(m, d)
-        d.ctrl[:] = [8.0, 10.0]
-        t0 = time.perf_counter()
-        mujoco.mj_step(m, d, nstep=N)
-        times.append(time.perf_counter() - t0)
-    return times
+    return _raw(reps, lambda m, d: mujoco.mj_step(m, d, nstep=N))
 
 
 def closed_loop(reps, overrides):

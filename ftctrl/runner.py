@@ -38,6 +38,20 @@ def make_ideal_plant(scn: Scenario) -> IdealPlant:
     )
 
 
+def make_ideal_plant_batch(scn: Scenario, initials, disturbance=None) -> IdealPlantBatch:
+    """The batched ideal plant for initial poses ``[(x, y, theta), ...]``."""
+    xs, ys, ths = zip(*initials)
+    return IdealPlantBatch(
+        scn.ideal.model,
+        (xs, ys, ths),
+        disturbance if disturbance is not None else scn.disturbance.build(),
+        scn.control_dt,
+        scn.n_steps,
+        theta_margin=scn.failure.theta_margin,
+        state_limit=scn.failure.state_limit,
+    )
+
+
 def run_ideal(scn: Scenario, observer=None) -> Run:
     """Run ``scn`` on the ideal plant (scalar fast path); ``observer`` sees blocks of rows live."""
     controller = scn.controller.build()
@@ -48,16 +62,7 @@ def run_ideal(scn: Scenario, observer=None) -> Run:
 def run_ideal_batch(scn: Scenario, initials) -> list[Run]:
     """Run ``scn`` from several initial poses ``[(x, y, theta), ...]`` at once (batched path)."""
     controller = scn.controller.build()
-    xs, ys, ths = zip(*initials)
-    plant = IdealPlantBatch(
-        scn.ideal.model,
-        (xs, ys, ths),
-        scn.disturbance.build(),
-        scn.control_dt,
-        scn.n_steps,
-        theta_margin=scn.failure.theta_margin,
-        state_limit=scn.failure.state_limit,
-    )
+    plant = make_ideal_plant_batch(scn, initials)
     return [Run("ideal", tr, _metrics(scn, tr, controller)) for tr in simulate_batch(controller, plant, scn.n_steps)]
 
 
@@ -68,17 +73,8 @@ def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = 1000) -> 
     :func:`run_ideal`'s for the same batched trajectory (:class:`ftctrl.metrics.BatchMetrics`).
     """
     controller = scn.controller.build()
-    xs, ys, ths = zip(*initials)
     dist = scn.disturbance.build()
-    plant = IdealPlantBatch(
-        scn.ideal.model,
-        (xs, ys, ths),
-        dist,
-        scn.control_dt,
-        scn.n_steps,
-        theta_margin=scn.failure.theta_margin,
-        state_limit=scn.failure.state_limit,
-    )
+    plant = make_ideal_plant_batch(scn, initials, dist)
     bounds = dist.bounds()
     if not all(math.isfinite(b) for b in bounds):  # unbounded terms (noise): the sampled maximum
         bounds = (float(np.max(np.abs(plant.D_at[0]))), float(np.max(np.abs(plant.D_at[1]))))

@@ -278,12 +278,16 @@ def _short(labels: dict) -> str:
 
 
 def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
-    """Group runs into tasks: ideal-only runs that differ only in the initial pose are batched."""
+    """Group runs into tasks: runs on one plant that differ only in the initial pose are batched."""
+    from . import runner
+
     groups: dict[str, list[RunSpec]] = {}
     singles = []
     for r in todo:
         scn = r.scenario
-        batchable = scn["plant"] == "ideal" or (scn["plant"] == "mujoco" and _batchable_physics(scn))
+        batchable = scn["plant"] == "ideal" or (
+            scn["plant"] == "mujoco" and runner.batchable_physics(scenario_mod.from_data(scn))
+        )
         if batchable and not sweep.timeseries:
             key = json.dumps({k: v for k, v in scn.items() if k not in ("initial", "name")}, sort_keys=True)
             groups.setdefault(key, []).append(r)
@@ -294,13 +298,6 @@ def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
         for i in range(0, len(members), sweep.batch):
             tasks.append(members[i : i + sweep.batch])
     return tasks + singles
-
-
-def _batchable_physics(scn: dict) -> bool:
-    m = scn["mujoco"]
-    return (
-        m["feedback"] == "ground_truth" and not m["forces"] and not m["noise"]["position_std"] and not m["noise"]["heading_std"]
-    )
 
 
 def run_task(members: list[RunSpec], out_dir: str | None = None, timeseries: bool = False, nthread: int = 0) -> list[dict]:
