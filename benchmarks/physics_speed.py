@@ -6,9 +6,11 @@ Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
 - the closed loop of ``ftctrl`` (controller + inverse map + force disturbance + recording +
   feedback), ``runner.run_mujoco`` on a 12 s run at control_dt = 1 ms (one physics step per
   control step), without and with the paper's disturbance (case 1) and with odometry feedback;
-- batched: ``mujoco.batch.Batch.step`` alone and the batched closed loop (``MujocoPlantBatch``,
-  controller vectorised over the members, metrics streamed) at nsim 256 and 1024 on all CPUs,
-  against threads x raw single-thread ``mj_step``;
+- batched, at nsim 256 and 1024 on all CPUs, against threads x raw single-thread ``mj_step``
+  (the issue's reference) measured in the same block: ``mujoco.batch.Batch.step`` alone, one
+  process per CPU each running raw ``mj_step`` at the same time (what the cores give together),
+  and the batched closed loop (``MujocoPlantBatch``, controller vectorised over the members,
+  metrics streamed) in both thread layouts of ``runner.run_mujoco_batch_metrics``;
 - where the rest goes: a cProfile of one closed-loop run (top functions by own time).
 
 Writes benchmarks/results/physics_speed.json and the section of docs/benchmarks.md.
@@ -83,33 +85,93 @@ def closed_loop(reps, overrides):
     return times, status, n, plant.n_sub
 
 
-def batch_raw(nsim, nthread, reps, nstep=1000):
+def batch_raw(nsim, nthread, nstep=1000):
+    """One timing of ``mujoco.batch.Batch.step(nstep=1)`` x ``nstep`` (robots driving arcs)."""
     import mujoco.batch
 
     m = mujoco.MjModel.from_xml_path(str(SCENE))
-    b = mujoco.batch.Batch(m, nsim, nthread=nthread, persistent=True)
+    b = mujoco.batch.Batch(m, nsim, nthread=nthread, persistent=nthread != 1)
     b.bind("ctrl")[:] = [8.0, 10.0]
-    times = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        for _ in range(nstep):
-            b.step(nstep=1)
-        times.append(time.perf_counter() - t0)
-    return times, nsim * nstep
+    b.step(nstep=100)
+    t0 = time.perf_counter()
+    for _ in range(nstep):
+        b.step(nstep=1)
+    return time.perf_counter() - t0, nsim * nstep
 
 
-def batch_closed_loop(nsim, nthread, reps, duration=1.0):
-    scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
-                        ["plant=mujoco", f"duration={duration}", "mujoco.friction=1.0"])  # fmt: skip
+def batch_scenario(duration=1.0):
+    return scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
+                         ["plant=mujoco", f"duration={duration}", "mujoco.friction=1.0"])  # fmt: skip
+
+
+def batch_closed_loop(nsim, nthread, split):
+    """One timing of ``runner.run_mujoco_batch_metrics`` (build and settling excluded)."""
+    scn = batch_scenario()
     rng = __import__("numpy").random.default_rng(5)
     ics = [(1.0 + 0.5 * rng.uniform(), 0.5 * rng.uniform(-1, 1), 0.2 * rng.uniform(-1, 1)) for _ in range(nsim)]
-    times = []
+    plant = runner.make_mujoco_plant_batch(scn, ics, nthread, split=split)
+    t0 = time.perf_counter()
+    out = runner.run_mujoco_batch_metrics(scn, ics, plant=plant)
+    wall = time.perf_counter() - t0
+    return wall, nsim * scn.n_steps, all(r["failure"] is None for r in out)
+
+
+def _raw_rate(_=None):
+    """Raw single-thread ``mj_step`` steps/s in this process (for the concurrent-processes row)."""
+    return N / min(raw_per_call(1))
+
+
+def batched_block(nsim, threads, reps, pool):
+    """Raw single-thread ``mj_step``, ``threads`` processes running raw ``mj_step`` at the same
+    time (what this machine's cores give together), raw ``Batch`` and both batched closed loops,
+    interleaved rep by rep (this machine's speed drifts by tens of percent within a minute),
+    best of each; every ratio is against the raw single-thread best of the same block."""
+    t = {"raw": [], "batch": [], "split": [], "one": []}
+    conc = []
+    ok = {"split": True, "one": True}
+    steps = {}
     for _ in range(reps):
-        plant = runner.make_mujoco_plant_batch(scn, ics, nthread)  # build and settling excluded
-        t0 = time.perf_counter()
-        runner.run_mujoco_batch_metrics(scn, ics, nthread=nthread, plant=plant)
-        times.append(time.perf_counter() - t0)
-    return times, nsim * scn.n_steps
+        t["raw"].append(min(raw_per_call(1)))
+        conc.append(sum(pool.map(_raw_rate, range(threads))))
+        t["batch"].append(batch_raw(nsim, threads)[0])
+        steps["batch"] = nsim * 1000
+        for key, split in (("split", True), ("one", False)):
+            w, n, good = batch_closed_loop(nsim, threads, split)
+            t[key].append(w)
+            steps[key] = n
+            ok[key] &= good
+    raw_rate = N / min(t["raw"])
+    ref = threads * raw_rate
+    rows = [["raw mj_step, one call per step (this block's reference)", "-", N, min(t["raw"]), statistics.median(t["raw"]),
+             raw_rate, 1.0]]  # fmt: skip
+    rows.append([f"{threads} processes, raw mj_step each, at the same time (the cores' ceiling)", "-", threads * N, None, None,
+                 max(conc), max(conc) / ref])  # fmt: skip
+    labels = {
+        "batch": f"raw mujoco.batch.Batch.step, nsim {nsim}, {threads} threads",
+        "split": f"batched closed loop, nsim {nsim}: {threads} groups in {threads} Python threads (default)",
+        "one": f"batched closed loop, nsim {nsim}: one Batch, {threads} C threads (split=False)",
+    }
+    for key, label in labels.items():
+        status = "-" if key == "batch" else ("ok" if ok[key] else "failed")
+        rate = steps[key] / min(t[key])
+        rows.append([label, status, steps[key], min(t[key]), statistics.median(t[key]), rate, rate / ref])
+    return rows
+
+
+def target_line(rows) -> str:
+    """The issue's target (batched closed loop >= 80 % of threads x raw), from the table."""
+    split = [r for r in rows if "Python threads (default)" in r[0]]
+    ceiling = [r for r in rows if "the cores' ceiling" in r[0]]
+    raw_b = [r for r in rows if r[0].startswith("raw mujoco.batch.Batch.step")]
+    best = max(split, key=lambda r: r[6])
+    verdict = "met" if best[6] >= 0.8 else "not met"
+    return (f"Target: batched physics >= 0.8 x (threads x raw single-thread mj_step). Best batched closed loop: "
+            f"{best[6]:.3f} ({best[0].split(':')[0].replace('batched closed loop, ', '')}): **{verdict}** in this run. "
+            f"For scale, in the same blocks: raw `Batch.step` alone {', '.join(f'{r[6]:.3f}' for r in raw_b)}, and "
+            f"independent processes stepping raw at the same time {', '.join(f'{r[6]:.3f}' for r in ceiling)} (nsim 256, "
+            "1024 blocks): two cores of this VM never give twice one core, so ~0.9 is the most any layout can reach here. "
+            "The split layout (default) runs one group's controller while the other group's physics steps (mujoco.batch "
+            "releases the GIL); one `Batch` with C threads leaves both cores idle while the controller runs.")  # fmt: skip
 
 
 def profile_top(overrides, k=12):
@@ -134,13 +196,6 @@ def main():
     reps = 2 if args.quick else 5
     t_start = time.perf_counter()
     rows = []
-    raw = raw_per_call(reps)
-    raw_med = statistics.median(raw)
-    raw_best = min(raw)
-    rows.append(["raw mj_step, one call per step", "-", N, raw_best, raw_med, N / raw_best, 1.0])
-    rn = raw_nstep(reps)
-    rn_med = statistics.median(rn)
-    rows.append(["raw mj_step(nstep=12000)", "-", N, min(rn), rn_med, N / min(rn), raw_best / min(rn)])
     variants = [
         ("closed loop, case 1 (paper preset, servo_inverse forces)", []),
         ("closed loop, no disturbance", ["disturbance.preset=none"]),
@@ -150,21 +205,32 @@ def main():
             ["disturbance.preset=none", "control_dt=2.0e-3"],
         ),
     ]
-    for label, over in variants:
-        times, status, n, n_sub = closed_loop(reps, over)
-        med = statistics.median(times)
-        phys_steps = n * n_sub
-        rows.append(
-            [label, status, phys_steps, min(times), med, phys_steps / min(times), (phys_steps / min(times)) / (N / raw_best)]
-        )
+    raw_per_call(2)  # warm-up: the first second of stepping on this machine runs slow
+    # interleaved rep by rep (raw, raw nstep, each closed loop), best of each
+    raw, rn, loops = [], [], {label: [] for label, _ in variants}
+    info = {}
+    for _ in range(reps):
+        raw += raw_per_call(1)
+        rn += raw_nstep(1)
+        for label, over in variants:
+            times, status, n, n_sub = closed_loop(1, over)
+            loops[label] += times
+            info[label] = (status, n * n_sub)
+    raw_best = min(raw)
+    rows.append(["raw mj_step, one call per step", "-", N, raw_best, statistics.median(raw), N / raw_best, 1.0])
+    rows.append(["raw mj_step(nstep=12000)", "-", N, min(rn), statistics.median(rn), N / min(rn), raw_best / min(rn)])
+    for label, _ in variants:
+        status, phys_steps = info[label]
+        times = loops[label]
+        rows.append([label, status, phys_steps, min(times), statistics.median(times), phys_steps / min(times),
+                     (phys_steps / min(times)) / (N / raw_best)])  # fmt: skip
     threads = os.cpu_count() or 1
-    for nsim in (256, 1024):
-        bt, steps = batch_raw(nsim, threads, reps)
-        rows.append([f"raw mujoco.batch.Batch.step, nsim {nsim}, {threads} threads", "-", steps, min(bt), statistics.median(bt),
-                     steps / min(bt), (steps / min(bt)) / (threads * N / raw_best)])  # fmt: skip
-        ct, steps = batch_closed_loop(nsim, threads, max(2, reps // 2))
-        rows.append([f"batched closed loop (MujocoPlantBatch), nsim {nsim}, {threads} threads", "ok", steps, min(ct),
-                     statistics.median(ct), steps / min(ct), (steps / min(ct)) / (threads * N / raw_best)])  # fmt: skip
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=threads) as pool:
+        list(pool.map(_raw_rate, range(threads)))  # warm the workers
+        for nsim in (256, 1024):
+            rows.extend(batched_block(nsim, threads, reps, pool))
     prof_rows, prof_total = profile_top([])
     wall = time.perf_counter() - t_start
     headers = [
@@ -204,6 +270,8 @@ def main():
         "so one physics step per control step (the worst case for Python overhead). Model build and settling excluded.",
         "",
         markdown_table(headers, rows),
+        "",
+        target_line(rows),
         "",
         "Where the closed loop's time goes (cProfile, own time, top functions):",
         "",

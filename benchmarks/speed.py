@@ -190,11 +190,12 @@ def main():
     for _ in range(2):
         bplant = runner.make_mujoco_plant_batch(bscn, bics, threads)  # build and settling excluded
         t0 = time.perf_counter()
-        runner.run_mujoco_batch_metrics(bscn, bics, nthread=threads, plant=bplant)
+        runner.run_mujoco_batch_metrics(bscn, bics, plant=bplant)
         bw.append(time.perf_counter() - t0)
     w = min(bw)
-    rows.append([f"ftctrl physics batched, nsim {nsim}, {threads} threads", "1 s", f"{nsim * 1000:,} steps", None,
-                 nsim * 1000 / w, None])  # fmt: skip
+    bsteps = nsim * bscn.n_steps * bplant[0].n_sub  # physics steps (members x control steps x substeps)
+    rows.append([f"ftctrl physics batched, nsim {nsim}, {threads} groups in {threads} threads", f"{bscn.duration:g} s",
+                 f"{bsteps:,} steps", None, bsteps / w, None])  # fmt: skip
     # the same 1,000 members split over one worker process per CPU (a warm pool: spawn excluded)
     from concurrent.futures import ProcessPoolExecutor
 

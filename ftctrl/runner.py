@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,26 +86,69 @@ def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = 1000) -> 
     return simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
 
 
-def make_mujoco_plant_batch(scn: Scenario, initials, nthread: int = 0):
-    """The batched physics plant (built, settled and placed; raises ConfigError like the single one)."""
+def make_mujoco_plant_batch(scn: Scenario, initials, nthread: int = 0, split: bool = True):
+    """The batched physics plant for initial poses ``[(x, y, theta), ...]`` (built, settled and
+    placed; raises ConfigError like the single one).
+
+    ``split`` (default): a list of one single-threaded ``MujocoPlantBatch`` per thread, each with
+    a contiguous share of the members, for :func:`run_mujoco_batch_metrics` to run in that many
+    Python threads. ``mujoco.batch`` releases the GIL while it steps, so one group's controller
+    (Python, numpy) runs while the other groups' physics steps; one ``Batch`` with ``nthread`` C
+    threads instead leaves every core idle while the controller runs (``split=False``).
+    """
     from .plants.physics import MujocoPlantBatch
 
-    xs, ys, ths = zip(*initials)
-    return MujocoPlantBatch(
-        scn.mujoco, (xs, ys, ths), scn.disturbance.build(), scn.control_dt, scn.n_steps, scn.failure.theta_margin,
-        scn.failure.state_limit, nthread,
-    )  # fmt: skip
+    n = nthread if nthread > 0 else (os.cpu_count() or 1)
+    groups = [list(g) for g in _contiguous_groups(list(initials), n if split else 1)]
+
+    def one(group, threads):
+        xs, ys, ths = zip(*group)
+        return MujocoPlantBatch(
+            scn.mujoco, (xs, ys, ths), scn.disturbance.build(), scn.control_dt, scn.n_steps, scn.failure.theta_margin,
+            scn.failure.state_limit, threads,
+        )  # fmt: skip
+
+    if not split:
+        return one(groups[0], n)
+    return [one(g, 1) for g in groups]
 
 
-def run_mujoco_batch_metrics(scn: Scenario, initials, nthread: int = 0, block_rows: int = 1000, plant=None) -> list[dict]:
+def _contiguous_groups(items: list, n: int) -> list[list]:
+    n = max(1, min(n, len(items)))
+    q, r = divmod(len(items), n)
+    out, i = [], 0
+    for g in range(n):
+        j = i + q + (1 if g < r else 0)
+        out.append(items[i:j])
+        i = j
+    return out
+
+
+def run_mujoco_batch_metrics(
+    scn: Scenario, initials, nthread: int = 0, block_rows: int = 1000, plant=None, split: bool = True
+) -> list[dict]:
     """Like :func:`run_ideal_batch_metrics` on the MuJoCo plant, with ``mujoco.batch.Batch``.
 
-    Needs ground-truth feedback without noise (the streamed metrics use the chained state the
-    controller sees, which is then the true pose); other settings run one by one.
+    ``plant``: what :func:`make_mujoco_plant_batch` returned (built outside, e.g. to time the
+    run alone); otherwise built here with ``nthread`` and ``split``. Results are in the order of
+    ``initials`` whatever the split. Needs ground-truth feedback without raw forces
+    (:func:`batchable_physics`); other settings run one by one.
     """
+    plants = plant if plant is not None else make_mujoco_plant_batch(scn, initials, nthread, split)
+    if not isinstance(plants, list):
+        return _run_mujoco_group(scn, plants, block_rows)
+    if len(plants) == 1:
+        return _run_mujoco_group(scn, plants[0], block_rows)
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=len(plants), thread_name_prefix="ftctrl-physics") as pool:
+        parts = list(pool.map(lambda p: _run_mujoco_group(scn, p, block_rows), plants))
+    return [res for part in parts for res in part]
+
+
+def _run_mujoco_group(scn: Scenario, plant, block_rows: int) -> list[dict]:
     controller = scn.controller.build()
     dist = scn.disturbance.build()
-    plant = plant if plant is not None else make_mujoco_plant_batch(scn, initials, nthread)
     names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
     acc = metrics.BatchMetrics(
         plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller,

@@ -199,13 +199,16 @@ def test_flipped_robot_is_detected():
     assert math.isfinite(tr.failure.t)
 
 
-def test_batched_physics_equals_single_runs_member_by_member():
+@pytest.mark.parametrize("split", [True, False])
+def test_batched_physics_equals_single_runs_member_by_member(split):
     # mujoco.batch.Batch members against MujocoPlant one by one, same controller (the smooth
-    # "physics" preset), case 2 forces through servo_inverse
+    # "physics" preset), case 2 forces through servo_inverse; split: two single-threaded
+    # groups (2 + 1 members) in two Python threads, else one Batch with two C threads
     scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
                         ["plant=mujoco", "duration=3.0", "disturbance.preset=case2", "mujoco.friction=1.0"])  # fmt: skip
     ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (2.0, 0.2, -0.1)]
-    batch = runner.run_mujoco_batch_metrics(scn, ics, nthread=2)
+    batch = runner.run_mujoco_batch_metrics(scn, ics, nthread=2, split=split)
+    assert len(batch) == len(ics)
     assert runner.batchable_physics(scn)
     for ic, res in zip(ics, batch):
         one = scenario.from_data({**scn.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))})

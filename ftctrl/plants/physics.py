@@ -511,7 +511,8 @@ class MujocoPlantBatch:
         self.theta_max, self.state_limit = p.theta_max, state_limit
         self.x0, self.y0, self.th0 = (np.asarray(v, dtype=float) for v in initial)
         self.batch = self.x0.shape[0]
-        self.sim = mujoco.batch.Batch(p.model, self.batch, nthread=nthread, persistent=True)
+        # one thread: step in the calling thread (no worker to hand off to; see runner's threaded split)
+        self.sim = mujoco.batch.Batch(p.model, self.batch, nthread=nthread, persistent=nthread != 1)
         self.qpos, self.qvel, self.ctrl = self.sim.bind("qpos"), self.sim.bind("qvel"), self.sim.bind("ctrl")
         self.xfrc, self.sens, self.time = self.sim.bind("xfrc_applied"), self.sim.bind("sensordata"), self.sim.bind("time")
         self.act = self.sim.bind("act") if p.model.na else None
@@ -560,17 +561,14 @@ class MujocoPlantBatch:
         return q[:, a].copy(), q[:, a + 1].copy(), np.arctan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz)), qx, qy
 
     def _feedback(self, alive):
-        if self.cfg.feedback == "odometry":
-            x, y, th = (v.copy() for v in self._odo)
-        else:
-            x, y, th = (v.copy() for v in self._pose)
+        x, y, th = self._odo if self.cfg.feedback == "odometry" else self._pose
         nz = self.cfg.noise
         if nz.position_std > 0 or nz.heading_std > 0:
             e = self._rng.standard_normal(3)  # the same draws as a single run with this seed
-            x += nz.position_std * e[0]
-            y += nz.position_std * e[1]
-            th += nz.heading_std * e[2]
-        self._theta_fb = np.where(alive, th, self._theta_fb)
+            x = x + nz.position_std * e[0]
+            y = y + nz.position_std * e[1]
+            th = th + nz.heading_std * e[2]
+        self._theta_fb = th if alive.all() else np.where(alive, th, self._theta_fb)
         singular = alive & ~(np.abs(th) <= self.theta_max)
         return (x, y, np.tan(th)), singular
 
@@ -597,23 +595,13 @@ class MujocoPlantBatch:
     def step(self, k, u0, u1, alive):
         self._fresh = False
         p, geo = self.proto, self.proto.geo
+        full = bool(alive.all())  # the common case: no member has failed, so no masking
         c = np.cos(self._theta_fb)
         v_cmd, om_cmd = u0 / c, u1 * c * c
         wl_c, wr_c, sat = self._wheel_commands(v_cmd, om_cmd)
         self.ctrl[:, geo.act_l] = wl_c
         self.ctrl[:, geo.act_r] = wr_c
-        s = self.sens[:, self.soff : self.soff + N_SENSORDATA]
-        vx, vy, gz, wl, wr, tl, tr = s[:, 0], s[:, 1], s[:, 5], s[:, 8], s[:, 9], s[:, 10], s[:, 11]
-        h = 0.5 * geo.track
-        a = self.acc
-        on = alive.astype(float)
-        a["peak_torque"] = np.maximum(a["peak_torque"], np.where(alive, np.maximum(np.abs(tl), np.abs(tr)), 0.0))
-        a["sat_steps"] += sat * on
-        a["peak_lat"] = np.maximum(a["peak_lat"], np.where(alive, np.abs(vy), 0.0))
-        a["lat2"] += vy * vy * on
-        slip = np.maximum(np.abs(geo.radius * wl - (vx - gz * h)), np.abs(geo.radius * wr - (vx + gz * h)))
-        a["peak_long"] = np.maximum(a["peak_long"], np.where(alive, slip, 0.0))
-        a["rows"] += on
+        self._accumulate(alive, full, sat)
         if p._use_d:
             th = self._pose[2]
             d0, d1, r0, r1 = (w[k] for w in p._wrench)
@@ -624,42 +612,78 @@ class MujocoPlantBatch:
             self.xfrc[:, p.chassis, 1] = F * ss
             self.xfrc[:, p.chassis, 5] = tau
         failed_now = np.zeros(self.batch, dtype=bool)
+        error = False
         try:
             # stepping every member is ~1.5x faster than passing ids, so finished members keep
             # stepping (their results are ignored) until a quarter of the batch has failed
-            if np.count_nonzero(alive) * 4 >= 3 * self.batch:
+            if full or np.count_nonzero(alive) * 4 >= 3 * self.batch:
                 self.sim.step(nstep=self.n_sub)
             else:
                 self.sim.step(np.flatnonzero(alive), nstep=self.n_sub)
         except mujoco.batch.SimulationError as err:
+            error = True
             for i in err.ids:
                 if alive[i]:
                     failed_now[i] = True
                     self._reasons[i] = f"MuJoCo error: {self.sim.error(i)}"
         x, y, th, qx, qy = self._true_pose()
-        bad = alive & ~failed_now & ~((np.abs(x) <= self.state_limit) & (np.abs(y) <= self.state_limit))
-        for i in np.flatnonzero(bad):
-            finite = math.isfinite(x[i]) and math.isfinite(y[i])
-            self._reasons[i] = "non-finite MuJoCo state (NaN or inf)" if not finite else (
-                f"state blow-up: |x| or |y| > state_limit = {self.state_limit:g} m")  # fmt: skip
-        failed_now |= bad
-        flipped = alive & ~failed_now & (1.0 - 2.0 * (qx * qx + qy * qy) < 0.5)
-        for i in np.flatnonzero(flipped):
-            self._reasons[i] = "robot flipped (chassis tilted more than 60 degrees)"
-        failed_now |= flipped
-        keep = alive & ~failed_now
-        self._pose = tuple(np.where(keep, new, old) for new, old in zip((x, y, th), self._pose))
+        lim = self.state_limit
+        # one combined check (NaN fails every comparison); the reasons only where it fails
+        healthy = (np.abs(x) <= lim) & (np.abs(y) <= lim) & (1.0 - 2.0 * (qx * qx + qy * qy) >= 0.5)
+        if error or not (healthy | ~alive).all():
+            bad = alive & ~failed_now & ~((np.abs(x) <= lim) & (np.abs(y) <= lim))
+            for i in np.flatnonzero(bad):
+                finite = math.isfinite(x[i]) and math.isfinite(y[i])
+                self._reasons[i] = "non-finite MuJoCo state (NaN or inf)" if not finite else (
+                    f"state blow-up: |x| or |y| > state_limit = {lim:g} m")  # fmt: skip
+            failed_now |= bad
+            flipped = alive & ~failed_now & (1.0 - 2.0 * (qx * qx + qy * qy) < 0.5)
+            for i in np.flatnonzero(flipped):
+                self._reasons[i] = "robot flipped (chassis tilted more than 60 degrees)"
+            failed_now |= flipped
+            keep = alive & ~failed_now
+            full = False
+        else:
+            keep = alive
+        self._pose = (x, y, th) if full else tuple(np.where(keep, new, old) for new, old in zip((x, y, th), self._pose))
         if self.cfg.feedback == "odometry":
             self._update_odometry(keep)
         z, singular = self._feedback(keep)
-        singular &= keep
-        for i in np.flatnonzero(singular):
-            self._reasons[i] = (f"tan(theta) singularity: |theta| > pi/2 - theta_margin = {self.theta_max:.6g} rad "
-                                "(feedback heading)")  # fmt: skip
-        failed_now |= singular
+        if singular.any():
+            singular &= keep
+            for i in np.flatnonzero(singular):
+                self._reasons[i] = (f"tan(theta) singularity: |theta| > pi/2 - theta_margin = {self.theta_max:.6g} rad "
+                                    "(feedback heading)")  # fmt: skip
+            failed_now |= singular
         for i in np.flatnonzero(failed_now):
             self._bad[:, i] = (x[i], y[i], th[i])
         return z, failed_now
+
+    def _accumulate(self, alive, full, sat):
+        """Per-step physics metrics from the sensors (peak torque, saturation, slip) of the
+        members still running (before the step, as :class:`MujocoPlant` records them)."""
+        geo, a = self.proto.geo, self.acc
+        s = self.sens[:, self.soff : self.soff + N_SENSORDATA].T.copy()  # (12, batch), contiguous rows
+        vx, vy, gz, wl, wr, tl, tr = s[0], s[1], s[5], s[8], s[9], s[10], s[11]
+        h = 0.5 * geo.track
+        torque = np.maximum(np.abs(tl), np.abs(tr))
+        lat = np.abs(vy)
+        slip = np.maximum(np.abs(geo.radius * wl - (vx - gz * h)), np.abs(geo.radius * wr - (vx + gz * h)))
+        if full:
+            np.maximum(a["peak_torque"], torque, out=a["peak_torque"])
+            a["sat_steps"] += sat
+            np.maximum(a["peak_lat"], lat, out=a["peak_lat"])
+            a["lat2"] += vy * vy
+            np.maximum(a["peak_long"], slip, out=a["peak_long"])
+            a["rows"] += 1.0
+            return
+        on = alive.astype(float)
+        a["peak_torque"] = np.maximum(a["peak_torque"], np.where(alive, torque, 0.0))
+        a["sat_steps"] += sat * on
+        a["peak_lat"] = np.maximum(a["peak_lat"], np.where(alive, lat, 0.0))
+        a["lat2"] += vy * vy * on
+        a["peak_long"] = np.maximum(a["peak_long"], np.where(alive, slip, 0.0))
+        a["rows"] += on
 
     def _update_odometry(self, keep):
         geo = self.proto.geo
