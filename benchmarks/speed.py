@@ -11,8 +11,11 @@ Rows (12 s runs unless noted; "state-steps" = members x control steps):
   sign terms force tiny steps; capped at 60 s of wall time), and ``solve_ivp`` called once per
   1e-4 s hold (the same zero-order hold as ftctrl) over 1 s; reported per simulated second;
 - raw ``mj_step`` single thread, and ``mujoco.batch.Batch`` with nsim 1024 on all threads;
-- ftctrl physics single (1 ms control = 1 physics step) and batched (nsim 1024, all threads),
-  plant build and settling excluded.
+- ftctrl physics single (1 ms control = 1 physics step) and batched (nsim 1024, one group per
+  thread, 1 s), plant build and settling excluded; the physics rows are measured interleaved rep
+  by rep, after a warm-up, best of 3 (functions shared with benchmarks/physics_speed.py).
+
+Run it on an otherwise idle machine: anything else running skews every ratio.
 
 Writes benchmarks/results/speed.json and the ``speed`` section of docs/benchmarks.md.
 Run: ``.venv/bin/python benchmarks/speed.py`` (scipy optional: ``pip install scipy``).
@@ -29,8 +32,6 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-import mujoco
-import mujoco.batch
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -147,55 +148,35 @@ def main():
     rows.append(["ftctrl ideal batched, 1,000 members, 1 process", "12 s", "120M state-steps", w / scn.duration,
                  1000 * 120000 / w, (w / scn.duration) / ours])  # fmt: skip
 
-    m = mujoco.MjModel.from_xml_path(str(SCENE))
-    d = mujoco.MjData(m)
-    d.ctrl[:] = [8.0, 10.0]
-    n = 12000
+    # physics: raw single-thread mj_step, raw Batch and the batched closed loop interleaved rep by
+    # rep after a warm-up (this machine's speed drifts by tens of percent within a minute), best
+    # of each; the single closed loop likewise
+    import physics_speed as ps
 
-    def raw():
-        for _ in range(n):
-            mujoco.mj_step(m, d)
-
-    w_raw, _ = best(raw)
-    rows.append(["raw mj_step, 1 thread", "12 s", "12,000 steps", w_raw / 12.0, n / w_raw, None])
+    n = ps.N
     nsim = 1024
-    b = mujoco.batch.Batch(m, nsim, nthread=threads, persistent=True)
-    b.bind("ctrl")[:] = [8.0, 10.0]
-
-    def braw(batch):
-        for _ in range(1000):
-            batch.step(nstep=1)
-
-    w_braw, _ = best(lambda: braw(b))
-    b = None  # free the persistent Batch (and its worker threads) before the next measurement
-    gc.collect()
-    rows.append([f"raw mujoco.batch.Batch, nsim {nsim}, {threads} threads", "1 s", f"{nsim * 1000:,} steps", None,
-                 nsim * 1000 / w_braw, None])  # fmt: skip
     pscn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml", ["plant=mujoco", "mujoco.friction=1.0"])
-    plant = runner.make_mujoco_plant(pscn)
-    sw_ = []
+    ps.raw_per_call(2)
+    t_raw, t_braw, t_single, t_batch = [], [], [], []
     for _ in range(3):
+        t_raw += ps.raw_per_call(1)
         plant = runner.make_mujoco_plant(pscn)  # build and settling excluded
         t0 = time.perf_counter()
         runner.run_mujoco(pscn, plant)
-        sw_.append(time.perf_counter() - t0)
-    w = min(sw_)
+        t_single.append(time.perf_counter() - t0)
+        t_braw.append(ps.batch_raw(nsim, threads)[0])
+        w, bsteps, _ = ps.batch_closed_loop(nsim, threads, split=True)
+        t_batch.append(w)
+        gc.collect()
+    w_raw, w_braw = min(t_raw), min(t_braw)
+    rows.append(["raw mj_step, 1 thread", "12 s", "12,000 steps", w_raw / 12.0, n / w_raw, None])
+    rows.append([f"raw mujoco.batch.Batch, nsim {nsim}, {threads} threads", "1 s", f"{nsim * 1000:,} steps", None,
+                 nsim * 1000 / w_braw, None])  # fmt: skip
+    w = min(t_single)
     rows.append(["ftctrl physics single (1 physics step per control step)", "12 s", "12,000 steps", w / 12.0, 12000 / w,
                  None])  # fmt: skip
-    bscn = scenario.load(
-        ROOT / "scenarios" / "physics_low_friction.yaml", ["plant=mujoco", "mujoco.friction=1.0", "duration=2.0"]
-    )
-    bics = [(1.0 + 0.5 * rng.uniform(), 0.5 * rng.uniform(-1, 1), 0.2 * rng.uniform(-1, 1)) for _ in range(nsim)]
-    bw = []
-    for _ in range(2):
-        bplant = runner.make_mujoco_plant_batch(bscn, bics, threads)  # build and settling excluded
-        t0 = time.perf_counter()
-        runner.run_mujoco_batch_metrics(bscn, bics, plant=bplant)
-        bw.append(time.perf_counter() - t0)
-    w = min(bw)
-    bsteps = nsim * bscn.n_steps * bplant[0].n_sub  # physics steps (members x control steps x substeps)
-    rows.append([f"ftctrl physics batched, nsim {nsim}, {threads} groups in {threads} threads", f"{bscn.duration:g} s",
-                 f"{bsteps:,} steps", None, bsteps / w, None])  # fmt: skip
+    rows.append([f"ftctrl physics batched, nsim {nsim}, {threads} groups in {threads} threads", "1 s", f"{bsteps:,} steps",
+                 None, bsteps / min(t_batch), None])  # fmt: skip
     # the same 1,000 members split over one worker process per CPU (a warm pool: spawn excluded)
     from concurrent.futures import ProcessPoolExecutor
 

@@ -198,9 +198,23 @@ def cmd_sweep(args) -> int:
 
     sw = sweep_mod.load(args.sweep)
     out = Path(args.out) if args.out else Path("results") / sw.name
-    counts = sweep_mod.execute(sw, out, args.executor, args.workers, args.scheduler)
+    recorder = None
+    if args.rerun != "off":
+        from .recording import SweepRecorder, parse_mode
+
+        try:
+            parse_mode(args.rerun)
+        except ValueError as err:
+            raise ConfigError("--rerun", str(err), args.rerun, source="command line") from None
+        recorder = SweepRecorder(args.rerun, out, sw)
+    counts = sweep_mod.execute(sw, out, args.executor, args.workers, args.scheduler,
+                               observer=recorder.add if recorder else None)  # fmt: skip
+    if recorder is not None:
+        recorder.finish()
     print(f"sweep {sw.name}: {counts['total']} runs ({counts['skipped']} already done), {counts['failed_runs']} newly failed")
     print(f"wrote {out}/results.parquet ({counts['rows']} rows)")
+    if recorder is not None and recorder.path is not None:
+        print(f"wrote {recorder.path}")
     return EXIT_OK
 
 
@@ -250,6 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--executor", choices=["local", "dask"], default="local")
     sp.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster on loopback)")
     sp.add_argument("--workers", type=int, default=1, help="worker processes (local: a process pool)")
+    sp.add_argument("--rerun", default="off", metavar="MODE",
+                    help="a recording of the runs as they finish: off | save:PATH.rrd | spawn | connect:URL | serve")
     sp.set_defaults(func=cmd_sweep)
 
     sp = sub.add_parser("plot", help="PNG figures from a run or sweep results directory (needs matplotlib)")

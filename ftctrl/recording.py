@@ -132,6 +132,37 @@ def blueprint(plants: list[str], groups: list[str]) -> rrb.Blueprint:
     return rrb.Blueprint(rrb.Horizontal(left, rrb.Vertical(*series), column_shares=[2, 3]), collapse_panels=True)
 
 
+def open_sink(rec, kind: str, target, out_dir, bp, announce, fallback: str = "recording.rrd"):
+    """Attach ``rec`` to its sink; ``spawn`` and ``connect`` fall back to saving
+    ``<out_dir>/<fallback>`` when no viewer can be reached. Returns (kind, target, path, url)."""
+    path = url = None
+    if kind == "spawn":
+        ok, why = viewer_can_start()
+        if ok:
+            rec.spawn(default_blueprint=bp)
+            ok = _port_bound(9876, 5.0)
+            why = why or "the viewer did not bind port 9876"
+        if not ok:
+            kind, target = "save", str(Path(out_dir) / fallback)
+            announce(f"rerun: cannot start a viewer here ({why}); saving to {target} instead")
+    elif kind == "connect":
+        host, port = _host_port(target)
+        if _port_bound(port, 2.0, host):
+            rec.connect_grpc(target, default_blueprint=bp)
+        else:
+            old, kind, target = target, "save", str(Path(out_dir) / fallback)
+            announce(f"rerun: no viewer listening at {old}; saving to {target} instead")
+    if kind == "save":
+        path = Path(target)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        rec.save(path, default_blueprint=bp)
+    elif kind == "serve":
+        url = rec.serve_grpc(default_blueprint=bp)
+        rr.serve_web_viewer(connect_to=url, open_browser=False)
+        announce(f"rerun: serving; open http://127.0.0.1:9090/?url={url}")
+    return kind, target, path, url
+
+
 class RobotShape:
     """Dimensions used to draw the robot [m] (from the physics model when there is one)."""
 
@@ -169,33 +200,7 @@ class Recorder:
         self.rec = rr.RecordingStream("ftctrl", recording_id=f"{scn.name}-{scn.hash()}")
         groups = [g for g in GROUPS]
         bp = blueprint(self.plants, groups)
-        if self.kind == "spawn":
-            ok, why = viewer_can_start()
-            if ok:
-                self.rec.spawn(default_blueprint=bp)
-                ok = _port_bound(9876, 5.0)
-                why = why or "the viewer did not bind port 9876"
-            if not ok:
-                self.kind, self.target = "save", str(Path(out_dir) / "recording.rrd")
-                self.announce(f"rerun: cannot start a viewer here ({why}); saving to {self.target} instead")
-        if self.kind == "save":
-            self.path = Path(self.target)
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.rec.save(self.path, default_blueprint=bp)
-        elif self.kind == "connect":
-            host, port = _host_port(self.target)
-            if _port_bound(port, 2.0, host):
-                self.rec.connect_grpc(self.target, default_blueprint=bp)
-            else:
-                url, self.kind, self.target = self.target, "save", str(Path(out_dir) / "recording.rrd")
-                self.announce(f"rerun: no viewer listening at {url}; saving to {self.target} instead")
-                self.path = Path(self.target)
-                self.path.parent.mkdir(parents=True, exist_ok=True)
-                self.rec.save(self.path, default_blueprint=bp)
-        elif self.kind == "serve":
-            self.url = self.rec.serve_grpc(default_blueprint=bp)
-            rr.serve_web_viewer(connect_to=self.url, open_browser=False)
-            self.announce(f"rerun: serving; open http://127.0.0.1:9090/?url={self.url}")
+        self.kind, self.target, self.path, self.url = open_sink(self.rec, self.kind, self.target, out_dir, bp, self.announce)
         self._static(scn)
 
     # --- static content ------------------------------------------------------------------------
@@ -340,3 +345,170 @@ def _yaml(data) -> str:
     import yaml
 
     return yaml.safe_dump(data, sort_keys=False)
+
+
+# --- sweeps ------------------------------------------------------------------------------------
+
+SWEEP_METRICS = ("settling_time", "settling_over_bound", "energy", "peak_u0", "peak_u1", "tv_u0", "tv_u1", "iae",
+                 "peak_torque", "peak_slip_lateral", "time_in_saturation")  # fmt: skip
+STATUS_COLOURS = {"settled": (40, 170, 70), "unsettled": (240, 170, 30), "failed": (220, 40, 40)}
+
+
+def sweep_blueprint(metrics: tuple[str, ...] = SWEEP_METRICS) -> rrb.Blueprint:
+    """Initial poses and settling time against |z(0)| beside the metrics over the run index."""
+    left = rrb.Vertical(
+        rrb.Spatial2DView(origin="sweep/initial", name="initial (x, y): green settled, orange not, red failed"),
+        rrb.Spatial2DView(origin="sweep/settling", name="settling time [s] vs log10 |z(0)| (line: fixed-time bound)"),
+        rrb.Tabs(rrb.TextDocumentView(origin="docs/sweep", name="sweep"), rrb.TextLogView(origin="events", name="failures")),
+        row_shares=[2, 2, 1],
+    )
+    series = [rrb.TimeSeriesView(origin=f"sweep/metrics/{m}", name=m) for m in metrics]
+    right = rrb.Vertical(rrb.Spatial2DView(origin="sweep/paths", name="paths (x, y) of runs with time series"),
+                         rrb.Tabs(*series), row_shares=[1, 1])  # fmt: skip
+    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[1, 1]), collapse_panels=True)
+
+
+class SweepRecorder:
+    """One rerun recording of a sweep (``ftctrl sweep --rerun MODE``), fed as runs finish.
+
+    Entity paths (timeline ``run``: the run's index in the sweep):
+
+    - ``sweep/metrics/<metric>/<plant>``: each run's metric (Scalars, columnar per chunk of runs);
+    - ``sweep/initial/<plant>``: initial positions (Points2D), coloured by outcome (settled within
+      the tolerance, not settled by the end, failed), labelled with the run's axis values;
+    - ``sweep/settling/<plant>``: (log10 |z(0)|, settling time) of the runs that settled, with the
+      fixed-time bound (32)-(33) as a line where the metrics give one;
+    - ``sweep/paths/<plant>``: x-y paths of runs whose time series were written (``timeseries:
+      true``), at most ``max_paths``;
+    - ``events``: one text line per failed run; ``docs/sweep``: counts per plant and outcome.
+
+    ``spawn`` and ``connect`` fall back to saving ``<out_dir>/sweep.rrd`` when no viewer is reachable.
+    """
+
+    def __init__(self, mode: str, out_dir: Path, sweep, announce=None, max_paths: int = 200):
+        self.kind, self.target = parse_mode(mode)
+        self.enabled = self.kind != "off"
+        self.announce = announce or (lambda msg: print(msg, file=sys.stderr))
+        self.out_dir = Path(out_dir)
+        self.sweep = sweep
+        self.by_id = {r.run_id: r for r in sweep.runs}
+        self.max_paths = max_paths
+        self.path: Path | None = None
+        self.url: str | None = None
+        self._pts: dict[str, dict[str, list]] = {}
+        self._settle: dict[str, list] = {}
+        self._counts: dict[str, dict[str, int]] = {}
+        self._bound: dict[str, float] = {}
+        self._n_paths = 0
+        self._styled: set = set()
+        if not self.enabled:
+            return
+        self.rec = rr.RecordingStream("ftctrl", recording_id=f"sweep-{sweep.name}")
+        self.kind, self.target, self.path, self.url = open_sink(
+            self.rec, self.kind, self.target, out_dir, sweep_blueprint(), self.announce, fallback="sweep.rrd"
+        )
+        self.rec.log("sweep", rr.ViewCoordinates.RIGHT_HAND_Y_UP, static=True)
+
+    def add(self, records: list[dict]) -> None:
+        """Log a chunk of finished runs (the records :func:`ftctrl.sweep.run_task` returns)."""
+        if not self.enabled or not records:
+            return
+        rec = self.rec
+        by_plant: dict[str, list[tuple[dict, dict]]] = {}
+        for r in records:
+            for row in r["rows"]:
+                by_plant.setdefault(row["plant"], []).append((r, row))
+        for plant, items in by_plant.items():
+            items.sort(key=lambda it: it[0]["index"])
+            idx = np.array([it[0]["index"] for it in items], dtype=np.int64)
+            for m in SWEEP_METRICS:
+                vals = np.array([_num(row["metrics"].get(m)) for _, row in items])
+                keep = np.isfinite(vals)
+                if not keep.any():
+                    continue
+                ent = f"sweep/metrics/{m}/{plant}"
+                if ent not in self._styled:
+                    colour = list(PLANT_COLOURS.get(plant, (120, 120, 120)))
+                    rec.log(ent, rr.SeriesPoints(colors=[colour], names=[f"{m} ({plant})"], marker_sizes=[3.0]), static=True)
+                    self._styled.add(ent)
+                rec.send_columns(ent, indexes=[rr.TimeColumn("run", sequence=idx[keep])],
+                                 columns=rr.Scalars.columns(scalars=vals[keep]))  # fmt: skip
+            pts = self._pts.setdefault(plant, {"xy": [], "colour": [], "label": []})
+            counts = self._counts.setdefault(plant, {"settled": 0, "unsettled": 0, "failed": 0})
+            for r, row in items:
+                spec = self.by_id.get(r["run_id"])
+                ini = (spec.scenario.get("initial") if spec is not None else None) or {}
+                x0, y0, th0 = (float(ini.get(k, 0.0)) for k in ("x", "y", "theta"))
+                st = row["metrics"].get("settling_time")
+                outcome = "failed" if row["status"] != "ok" else ("settled" if st is not None else "unsettled")
+                counts[outcome] += 1
+                pts["xy"].append((x0, y0))
+                pts["colour"].append(STATUS_COLOURS[outcome])
+                pts["label"].append(f"#{r['index']} " + ", ".join(f"{k}={_fmt(v)}" for k, v in r["labels"].items()))
+                if st is not None:
+                    mag = math.sqrt(x0 * x0 + y0 * y0 + math.tan(th0) ** 2)  # |z(0)| of the chained state (8)
+                    if mag > 0:
+                        self._settle.setdefault(plant, []).append((math.log10(mag), float(st)))
+                b = _num(row["metrics"].get("fixed_time_bound"))
+                if math.isfinite(b):
+                    self._bound[plant] = b
+                if row["status"] != "ok":
+                    rec.set_time("run", sequence=int(r["index"]))
+                    text = f"run #{r['index']} {r['run_id']} [{plant}] failed at t = {_fmt(row['failure_t'])} s: {row['failure']}"
+                    rec.log("events", rr.TextLog(text, level=rr.TextLogLevel.ERROR))
+                self._path(r, plant)
+            rec.set_time("run", sequence=int(idx.max()))
+            radius = 0.02 * max(1e-3, max(max(abs(a), abs(b)) for a, b in pts["xy"]))
+            rec.log(f"sweep/initial/{plant}", rr.Points2D(pts["xy"], colors=pts["colour"], labels=pts["label"],
+                                                          radii=[radius], show_labels=False))  # fmt: skip
+            if self._settle.get(plant):
+                arr = np.array(self._settle[plant])
+                rec.log(f"sweep/settling/{plant}/runs", rr.Points2D(arr, colors=[PLANT_COLOURS.get(plant, (120, 120, 120))],
+                                                                   radii=[0.02]))  # fmt: skip
+                if plant in self._bound:
+                    lo, hi, b = float(arr[:, 0].min()) - 0.2, float(arr[:, 0].max()) + 0.2, self._bound[plant]
+                    line = rr.LineStrips2D([[(lo, b), (hi, b)]], colors=[(200, 30, 30)], labels=["fixed-time bound"])
+                    rec.log(f"sweep/settling/{plant}/bound", line)
+
+    def _path(self, r: dict, plant: str) -> None:
+        if self._n_paths >= self.max_paths:
+            return
+        f = self.out_dir / "runs" / r["run_id"] / f"{plant}.parquet"
+        if not f.exists():
+            return
+        import pyarrow.parquet as pq
+
+        tab = pq.read_table(f, columns=["x", "y"])
+        x, y = tab.column("x").to_numpy(), tab.column("y").to_numpy()
+        step = max(1, x.size // 500)
+        self.rec.set_time("run", sequence=int(r["index"]))
+        self.rec.log(f"sweep/paths/{plant}/{r['run_id']}", rr.LineStrips2D([np.column_stack([x[::step], y[::step]])],
+                     colors=[PLANT_COLOURS.get(plant, (120, 120, 120))], radii=[0.005]), static=False)  # fmt: skip
+        self._n_paths += 1
+
+    def finish(self) -> None:
+        if not self.enabled:
+            return
+        lines = [f"# sweep {self.sweep.name}", "", f"source: `{self.sweep.source}`, {len(self.sweep.runs)} runs", "",
+                 "| plant | settled | not settled | failed |", "|---|---|---|---|"]  # fmt: skip
+        for plant, c in self._counts.items():
+            lines.append(f"| {plant} | {c['settled']} | {c['unsettled']} | {c['failed']} |")
+        self.rec.log("docs/sweep", rr.TextDocument("\n".join(lines) + "\n", media_type=rr.MediaType.MARKDOWN), static=True)
+        self.rec.flush()
+        if self.kind == "serve" and sys.stdin.isatty():
+            self.announce("rerun: serving until Ctrl-C")
+            try:
+                while True:
+                    time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass
+        if self.kind == "save":
+            self.rec.disconnect()
+
+
+def _num(v) -> float:
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and v is not None else math.nan
+
+
+def _fmt(v) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)

@@ -381,10 +381,12 @@ def existing(out_dir: Path, sweep: Sweep) -> set[str]:
 
 
 def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers: int = 1, scheduler: str | None = None,
-            progress=None, stop_after: int | None = None) -> dict:  # fmt: skip
+            progress=None, stop_after: int | None = None, observer=None) -> dict:  # fmt: skip
     """Run the sweep's unfinished runs, write their records, then ``results.parquet``.
 
-    ``stop_after`` (tests) stops after that many tasks, as an interruption would.
+    ``observer(records)`` (e.g. :class:`ftctrl.recording.SweepRecorder.add`) sees the records
+    already in ``out_dir`` first, then each chunk as it finishes. ``stop_after`` (tests) stops
+    after that many tasks, as an interruption would.
     Returns counts: total, skipped (already done), ran, failed.
     """
     out_dir = Path(out_dir)
@@ -395,6 +397,8 @@ def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers:
     progress = progress or _Progress(len(sweep.runs), len(done))
     _write_json_atomic(out_dir / "sweep.json", _sweep_meta(sweep))
     n_failed = 0
+    if observer is not None and done:
+        observer([json.loads((out_dir / "runs" / f"{r.run_id}.json").read_text()) for r in sweep.runs if r.run_id in done])
 
     def handle(records):
         nonlocal n_failed
@@ -402,6 +406,8 @@ def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers:
             _write_json_atomic(out_dir / "runs" / f"{rec['run_id']}.json", rec)
             n_failed += any(row["status"] != "ok" for row in rec["rows"])
         progress.advance(len(records), n_failed)
+        if observer is not None:
+            observer(records)
 
     if executor == "dask":
         _execute_dask(tasks, out_dir, sweep.timeseries, workers, scheduler, handle, stop_after)

@@ -139,3 +139,56 @@ def test_sweep_json_records_expansion(sweep_file, tmp_path):
     sweep.execute(sw, tmp_path / "o")
     meta = json.loads((tmp_path / "o" / "sweep.json").read_text())
     assert meta["n_runs"] == 8 and [r["run_id"] for r in meta["runs"]] == [r.run_id for r in sw.runs]
+
+
+def _rrd_series(path):
+    """{entity: {run index: value}} for the Scalars on the ``run`` timeline, and all entity paths."""
+    import rerun as rr
+
+    reader = rr.chunk.RrdReader(str(path))
+    series, paths = {}, set()
+    for ch in reader.stream():
+        paths.add(ch.entity_path)
+        rb = ch.to_record_batch()
+        if "Scalars:scalars" in rb.schema.names and "run" in rb.schema.names:
+            idx = rb.column("run").to_pylist()
+            vals = [x[0] for x in rb.column("Scalars:scalars").to_pylist()]
+            series.setdefault(ch.entity_path, {}).update(zip(idx, vals))
+    return reader, series, paths
+
+
+def test_sweep_recording_matches_results_table_and_resumes(sweep_file, tmp_path, capsys):
+    # interrupted, then resumed with --rerun: the recording holds every run (the finished ones
+    # logged first), and each logged metric equals its row in results.parquet
+    longer = tmp_path / "longer.yaml"  # 7 s without disturbance: the Defoort runs settle, ANFTSMC not
+    longer.write_text(sweep_file.read_text().replace("duration: 2.0", "duration: 7.0, disturbance.preset: none"))
+    sw = sweep.load(longer)
+    out = tmp_path / "out"
+    sweep.execute(sw, out, stop_after=1)
+    rrd = tmp_path / "sweep.rrd"
+    assert cli.main(["sweep", str(longer), "--out", str(out), "--rerun", f"save:{rrd}"]) == 0
+    assert f"wrote {rrd}" in capsys.readouterr().out
+    reader, series, paths = _rrd_series(rrd)
+    rows = table(out / "results.parquet")
+    for p in ("/sweep/initial/ideal", "/sweep/settling/ideal/runs", "/docs/sweep", "/sweep/metrics/settling_time/ideal",
+              "/sweep/metrics/energy/ideal"):  # fmt: skip
+        assert p in paths, p
+    assert any(r["settling_time"] is not None for r in rows) and any(r["settling_time"] is None for r in rows)
+    energy = series["/sweep/metrics/energy/ideal"]
+    assert sorted(energy) == [r["index"] for r in rows] == list(range(8))
+    for r in rows:
+        assert energy[r["index"]] == pytest.approx(r["energy"], rel=1e-12)
+        st = series["/sweep/metrics/settling_time/ideal"].get(r["index"])
+        assert (st is None) == (r["settling_time"] is None)
+        if st is not None:
+            assert st == pytest.approx(r["settling_time"], rel=1e-12)
+    (bp,) = reader.blueprints()
+    assert sum(ch.entity_path.startswith("/view/") for ch in reader.stream(store=bp)) >= 4
+
+
+def test_sweep_rerun_bad_mode_is_bad_input(sweep_file, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(sweep_file), "--out", str(out), "--rerun", "sav:x.rrd"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--rerun" in err[0]
+    assert not out.exists()
