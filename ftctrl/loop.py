@@ -58,6 +58,11 @@ class Trajectory:
         return np.append(self.columns["t"], self.final["t"])
 
 
+# rows per block of the streamed batch loop: (rows x columns x batch) float64 stays near the
+# L2 cache for batches of ~1,000 (1,000 rows made every metrics pass memory-bound, ~25 %
+# slower end to end: benchmarks/ideal_speed.py)
+BLOCK_ROWS = 100
+
 def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, chunk: int = 10000) -> Trajectory:
     """Run ``controller`` on ``plant`` for ``n_steps`` holds of ``plant.dt`` (scalar fast path).
 
@@ -167,9 +172,9 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     alive = np.ones(B, dtype=bool)
     rows_of = np.full(B, n_steps, dtype=np.int64)
     failures: list[Failure | None] = [None] * B
+    mem0 = controller.initial_memory()
     k0 = 0
     k = -1
-    all_alive = True
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
@@ -195,8 +200,10 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
                     failures[i] = Failure(reason, (k + 1) * dt, state)
                     rows_of[i] = k + 1
                 alive &= ~failed_now
-                all_alive = False
-            mem = mem_next if all_alive else tuple(np.where(alive, mn, mo) for mn, mo in zip(mem_next, mem))
+                # the plant parks a failed member at the origin; restart its memory too, so it
+                # stays finite and ignored without masking every later step
+                mem_next = tuple(np.where(failed_now, m0, mn) for m0, mn in zip(mem0, mem_next))
+            mem = mem_next
             if j == block_rows - 1:
                 flush(k0, buf[: j + 1], alive_buf[: j + 1])
                 k0 = k + 1
@@ -210,9 +217,9 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
 def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajectory]:
     """Run ``controller`` on a batched plant (e.g. :class:`~ftctrl.plants.ideal.IdealPlantBatch`).
 
-    All members share the time grid; each fails independently (its state is then frozen and it
-    stops being logged). Returns one :class:`Trajectory` per member, equal to what
-    :func:`simulate` gives for that member alone (the tests check this). Keeps the full log:
+    All members share the time grid; each fails independently (it then stops being logged).
+    Returns one :class:`Trajectory` per member, equal to what :func:`simulate` gives for that
+    member alone (the tests check this). Keeps the full log:
     for many long runs use :func:`simulate_batch_metrics`.
     """
     dt = plant.dt
@@ -236,7 +243,7 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
     return out
 
 
-def simulate_batch_metrics(controller: Controller, plant, n_steps: int, metrics, block_rows: int = 1000) -> list[dict]:
+def simulate_batch_metrics(controller: Controller, plant, n_steps: int, metrics, block_rows: int = BLOCK_ROWS) -> list[dict]:
     """Like :func:`simulate_batch` but without a full log: rows stream into ``metrics``
     (a :class:`ftctrl.metrics.BatchMetrics`) block by block, so thousands of long runs fit in
     memory. Returns per member ``{"final": ..., "failure": Failure | None, "metrics": ...}``.

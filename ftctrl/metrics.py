@@ -220,7 +220,7 @@ class BatchMetrics:
         self.tol, self.sig_tol = tolerance, sigma_tolerance
         self.controller, self.d_bounds = controller, d_bounds
         B = batch
-        self.last_out = {k: np.full(B, -1, dtype=np.int64) for k in ("all", "x", "y", "theta")}
+        self.last_out = {k: np.full(B, -1, dtype=np.int64) for k in ("x", "y", "theta")}
         self.has_sigma = "sigma" in self.col
         self.sig_last_def = np.full(B, -1, dtype=np.int64)
         self.sig_last_out = np.full(B, -1, dtype=np.int64)
@@ -239,50 +239,74 @@ class BatchMetrics:
         """Rows k0 .. k0 + len(block) - 1; ``alive`` (rows, batch) marks rows that exist."""
         c = self.col
         n = block.shape[0]
+        full = bool(alive.all())  # the common block: every member alive on every row, no masking
         z0, z1, z2 = block[:, c["z0"]], block[:, c["z1"]], block[:, c["z2"]]
         th = np.arctan(z2)
         ax, ay, ath = np.abs(z0), np.abs(z1), np.abs(th)
-        e = np.maximum(np.maximum(ax, ay), ath)
-        for key, v in (("all", e), ("x", ax), ("y", ay), ("theta", ath)):
-            self.last_out[key] = np.maximum(self.last_out[key], _last_true(alive & ~(v <= self.tol), k0))
+        # the overall error max(|x|, |y|, |theta|) is out of tolerance exactly when one of them is,
+        # so its last out-of-tolerance row is the latest of the three (taken in result())
+        for key, v in (("x", ax), ("y", ay), ("theta", ath)):
+            out = ~(v <= self.tol)
+            self.last_out[key] = np.maximum(self.last_out[key], _last_true(out if full else alive & out, k0))
         if self.has_sigma:
             s = block[:, c["sigma"]]
-            self.sig_last_def = np.maximum(self.sig_last_def, _last_true(alive & np.isfinite(s), k0))
+            fin = np.isfinite(s)
+            self.sig_last_def = np.maximum(self.sig_last_def, _last_true(fin if full else alive & fin, k0))
             idx = (k0 + np.arange(n))[:, None]
-            outside = alive & ~(np.abs(s) <= self.sig_tol) & (idx <= self.sig_last_def[None, :])
-            self.sig_last_out = np.maximum(self.sig_last_out, _last_true(outside, k0))
+            outside = ~(np.abs(s) <= self.sig_tol) & (idx <= self.sig_last_def[None, :])
+            self.sig_last_out = np.maximum(self.sig_last_out, _last_true(outside if full else alive & outside, k0))
         t = block[:, c["t"]]
-        a = np.where(alive, ax + ay + ath, 0.0)
-        sm = self.sums
-        sm["a"] += a.sum(axis=0)
-        sm["a2"] += np.where(alive, z0 * z0 + z1 * z1 + th * th, 0.0).sum(axis=0)
-        sm["ta"] += (t * a).sum(axis=0)
         u0, u1 = block[:, c["u0"]], block[:, c["u1"]]
-        sm["e0"] += np.where(alive, u0 * u0, 0.0).sum(axis=0)
-        sm["e1"] += np.where(alive, u1 * u1, 0.0).sum(axis=0)
-        self.peak0 = np.maximum(self.peak0, np.where(alive, np.abs(u0), 0.0).max(axis=0))
-        self.peak1 = np.maximum(self.peak1, np.where(alive, np.abs(u1), 0.0).max(axis=0))
-        both = alive[1:] & alive[:-1]
-        for key, u in (("tv0", u0), ("tv1", u1)):
-            sm[key] += np.where(both, np.abs(u[1:] - u[:-1]), 0.0).sum(axis=0)
-            if self.prev_u is not None:  # across the block boundary
+        sm = self.sums
+        a = ax + ay + ath
+        if full:
+            sm["a"] += a.sum(axis=0)
+            sm["a2"] += np.einsum("ij,ij->j", z0, z0) + np.einsum("ij,ij->j", z1, z1) + np.einsum("ij,ij->j", th, th)
+            sm["ta"] += np.einsum("ij,ij->j", t, a)
+            sm["e0"] += np.einsum("ij,ij->j", u0, u0)
+            sm["e1"] += np.einsum("ij,ij->j", u1, u1)
+            self.peak0 = np.maximum(self.peak0, np.maximum(u0.max(axis=0), -u0.min(axis=0)))
+            self.peak1 = np.maximum(self.peak1, np.maximum(u1.max(axis=0), -u1.min(axis=0)))
+            for key, u in (("tv0", u0), ("tv1", u1)):
+                sm[key] += np.abs(np.diff(u, axis=0)).sum(axis=0)
+        else:
+            a = np.where(alive, a, 0.0)
+            sm["a"] += a.sum(axis=0)
+            sm["a2"] += np.where(alive, z0 * z0 + z1 * z1 + th * th, 0.0).sum(axis=0)
+            sm["ta"] += (t * a).sum(axis=0)
+            sm["e0"] += np.where(alive, u0 * u0, 0.0).sum(axis=0)
+            sm["e1"] += np.where(alive, u1 * u1, 0.0).sum(axis=0)
+            self.peak0 = np.maximum(self.peak0, np.where(alive, np.abs(u0), 0.0).max(axis=0))
+            self.peak1 = np.maximum(self.peak1, np.where(alive, np.abs(u1), 0.0).max(axis=0))
+            both = alive[1:] & alive[:-1]
+            for key, u in (("tv0", u0), ("tv1", u1)):
+                sm[key] += np.where(both, np.abs(u[1:] - u[:-1]), 0.0).sum(axis=0)
+        if self.prev_u is not None:  # across the block boundary
+            for key, u in (("tv0", u0), ("tv1", u1)):
                 sm[key] += np.where(self.prev_alive & alive[0], np.abs(u[0] - self.prev_u[key]), 0.0)
         self.prev_u = {"tv0": u0[-1].copy(), "tv1": u1[-1].copy()}
         self.prev_alive = alive[-1].copy()
-        self.rows += alive.sum(axis=0)
+        self.rows += n if full else alive.sum(axis=0)
         # last logged row of every member still in this block: its state is the last good one
-        last = _last_true(alive, k0)
-        hit = last >= 0
-        if hit.any():
-            r = (last - k0)[hit]
-            cols = np.flatnonzero(hit)
-            mem_cols = [c[m] for m in self.memory_names]
-            self.last_row[0, hit] = block[r, c["t"], cols]
-            self.last_row[1, hit] = z0[r, cols]
-            self.last_row[2, hit] = z1[r, cols]
-            self.last_row[3, hit] = z2[r, cols]
+        mem_cols = [c[m] for m in self.memory_names]
+        if full:
+            last_row = block[-1]
+            self.last_row[0] = last_row[c["t"]]
+            self.last_row[1], self.last_row[2], self.last_row[3] = last_row[c["z0"]], last_row[c["z1"]], last_row[c["z2"]]
             for i, mc in enumerate(mem_cols):
-                self.last_row[4 + i, hit] = block[r, mc, cols]
+                self.last_row[4 + i] = last_row[mc]
+        else:
+            last = _last_true(alive, k0)
+            hit = last >= 0
+            if hit.any():
+                r = (last - k0)[hit]
+                cols = np.flatnonzero(hit)
+                self.last_row[0, hit] = block[r, c["t"], cols]
+                self.last_row[1, hit] = z0[r, cols]
+                self.last_row[2, hit] = z1[r, cols]
+                self.last_row[3, hit] = z2[r, cols]
+                for i, mc in enumerate(mem_cols):
+                    self.last_row[4 + i, hit] = block[r, mc, cols]
         if self.k_T1 is not None and k0 <= self.k_T1 < k0 + n:
             r = self.k_T1 - k0
             self.z_T1 = np.where(alive[r], np.stack([z0[r], z1[r], z2[r]]), np.nan)
@@ -303,7 +327,8 @@ class BatchMetrics:
         def settle(key):
             if not ok or not (fe[key] <= self.tol):
                 return None
-            j = int(self.last_out[key][b])
+            lo = self.last_out
+            j = max(int(lo["x"][b]), int(lo["y"][b]), int(lo["theta"][b])) if key == "all" else int(lo[key][b])
             return 0.0 if j < 0 else (j + 1) * dt
 
         m: dict[str, float | None | bool] = {"settling_time": settle("all")}

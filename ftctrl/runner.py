@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import metrics
-from .loop import Trajectory, simulate, simulate_batch, simulate_batch_metrics
+from .loop import BLOCK_ROWS, Trajectory, simulate, simulate_batch, simulate_batch_metrics
 from .plants.ideal import IdealPlant, IdealPlantBatch
 from .scenario import Scenario
 
@@ -67,7 +67,7 @@ def run_ideal_batch(scn: Scenario, initials) -> list[Run]:
     return [Run("ideal", tr, _metrics(scn, tr, controller)) for tr in simulate_batch(controller, plant, scn.n_steps)]
 
 
-def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = 1000) -> list[dict]:
+def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = BLOCK_ROWS) -> list[dict]:
     """Metrics and final states of ``scn`` from several initial poses, batched, without a full log.
 
     Returns per member ``{"final", "failure", "metrics"}``, the metrics equal to
@@ -125,7 +125,7 @@ def _contiguous_groups(items: list, n: int) -> list[list]:
 
 
 def run_mujoco_batch_metrics(
-    scn: Scenario, initials, nthread: int = 0, block_rows: int = 1000, plant=None, split: bool = True
+    scn: Scenario, initials, nthread: int = 0, block_rows: int = BLOCK_ROWS, plant=None, split: bool = True
 ) -> list[dict]:
     """Like :func:`run_ideal_batch_metrics` on the MuJoCo plant, with ``mujoco.batch.Batch``.
 

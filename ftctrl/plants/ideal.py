@@ -203,7 +203,12 @@ class IdealPlantBatch(_IdealBase):
         return s if self.model == "chained" else (s[0], s[1], np.tan(s[2]))
 
     def step(self, k, u0, u1, alive):
-        """Advance members where ``alive``; others keep their state. Returns (z, failed_now)."""
+        """Advance every member; returns (z, failed_now), failed_now among ``alive`` only.
+
+        A member that fails is parked at the origin (its state at failure is kept for
+        :meth:`failure_state`): it goes on being integrated, finite and ignored, so the common
+        step needs no masking however many members have failed. Nothing reads a failed
+        member's state after its failure (the loops stop logging it)."""
         da = (self.D_at[0][k], self.D_at[1][k])
         dm = (self.D_mid[0][k], self.D_mid[1][k])
         db = (self.D_end[0][k], self.D_end[1][k])
@@ -214,15 +219,14 @@ class IdealPlantBatch(_IdealBase):
         lim = self.state_limit
         amax = self.z2_max if self.model == "chained" else self.theta_max
         ok = (np.abs(s[0]) <= lim) & (np.abs(s[1]) <= lim) & (np.abs(s[2]) <= amax)
-        keep = alive & ok
-        if keep.all():  # the common case: nobody failed, nobody was frozen
-            failed_now = ~keep
-            self._s = s
+        if ok.all():  # the common case
+            failed_now = ~ok
         else:
             failed_now = alive & ~ok
             if failed_now.any():
                 self._bad = tuple(np.where(failed_now, v, np.nan) for v in s)
-            self._s = tuple(np.where(keep, new, old) for new, old in zip(s, self._s))
+            s = tuple(np.where(ok, v, 0.0) for v in s)  # park the failed (and any parked) members
+        self._s = s
         return self.chained_state(), failed_now
 
     def columns(self, z, start: int, stop: int, member: int) -> dict:
