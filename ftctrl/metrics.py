@@ -353,5 +353,6 @@ class BatchMetrics:
         if self.controller is not None:
             zt = self.z_T1[:, b]
             z_T1 = tuple(float(v) for v in zt) if np.all(np.isfinite(zt)) and self.k_T1 is not None and self.k_T1 < n else None
-            m.update(fixed_time_metrics(self.controller, z_T1, self.tol, self.d_bounds, m["settling_time"]))
+            bounds = self.d_bounds[b] if isinstance(self.d_bounds, list) else self.d_bounds  # per member, or one for all
+            m.update(fixed_time_metrics(self.controller, z_T1, self.tol, bounds, m["settling_time"]))
         return m

@@ -67,18 +67,21 @@ def run_ideal_batch(scn: Scenario, initials) -> list[Run]:
     return [Run("ideal", tr, _metrics(scn, tr, controller)) for tr in simulate_batch(controller, plant, scn.n_steps)]
 
 
-def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = BLOCK_ROWS) -> list[dict]:
+def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = BLOCK_ROWS, members=None) -> list[dict]:
     """Metrics and final states of ``scn`` from several initial poses, batched, without a full log.
 
-    Returns per member ``{"final", "failure", "metrics"}``, the metrics equal to
-    :func:`run_ideal`'s for the same batched trajectory (:class:`ftctrl.metrics.BatchMetrics`).
+    ``members`` (optional): one scenario per initial pose, which may differ from ``scn`` in their
+    disturbance (each member gets its own); everything else comes from ``scn``. Returns per
+    member ``{"final", "failure", "metrics"}``, the metrics equal to :func:`run_ideal`'s for the
+    same batched trajectory (:class:`ftctrl.metrics.BatchMetrics`).
     """
     controller = scn.controller.build()
-    dist = scn.disturbance.build()
-    plant = make_ideal_plant_batch(scn, initials, dist)
-    bounds = dist.bounds()
-    if not all(math.isfinite(b) for b in bounds):  # unbounded terms (noise): the sampled maximum
-        bounds = (float(np.max(np.abs(plant.D_at[0]))), float(np.max(np.abs(plant.D_at[1]))))
+    dists = _disturbances(scn, members)
+    plant = make_ideal_plant_batch(scn, initials, dists)
+    if isinstance(dists, list):
+        bounds = [_bounds(d, plant.D_at[0][:, i], plant.D_at[1][:, i]) for i, d in enumerate(dists)]
+    else:
+        bounds = _bounds(dists, plant.D_at[0], plant.D_at[1])
     names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
     acc = metrics.BatchMetrics(
         plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller, bounds
@@ -86,9 +89,31 @@ def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = BLOCK_ROW
     return simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
 
 
-def make_mujoco_plant_batch(scn: Scenario, initials, nthread: int = 0, split: bool = True):
+def _disturbances(scn: Scenario, members):
+    """One disturbance for all, or a list (one per member) when the members' differ."""
+    if not members:
+        return scn.disturbance.build()
+    specs = [m.disturbance for m in members]
+    if all(sp == specs[0] for sp in specs):
+        return specs[0].build()
+    return [sp.build() for sp in specs]
+
+
+def _bounds(dist, d0, d1) -> tuple[float, float]:
+    """The disturbance's bounds; for unbounded terms (noise) the sampled maximum."""
+    b = dist.bounds()
+    if not all(math.isfinite(v) for v in b):
+        b = (float(np.max(np.abs(d0))), float(np.max(np.abs(d1))))
+    return b
+
+
+def make_mujoco_plant_batch(scn: Scenario, initials, nthread: int = 0, split: bool = True, members=None):
     """The batched physics plant for initial poses ``[(x, y, theta), ...]`` (built, settled and
     placed; raises ConfigError like the single one).
+
+    ``members`` (optional): one scenario per pose, which may differ from ``scn`` in their
+    disturbance and in the per-member ``mujoco:`` keys (:data:`ftctrl.plants.physics.PER_MEMBER_KEYS`:
+    friction, payload, servo gain, limits), each member then on its own compiled model.
 
     ``split`` (default): a list of one single-threaded ``MujocoPlantBatch`` per thread, each with
     a contiguous share of the members, for :func:`run_mujoco_batch_metrics` to run in that many
@@ -99,18 +124,26 @@ def make_mujoco_plant_batch(scn: Scenario, initials, nthread: int = 0, split: bo
     from .plants.physics import MujocoPlantBatch
 
     n = nthread if nthread > 0 else (os.cpu_count() or 1)
-    groups = [list(g) for g in _contiguous_groups(list(initials), n if split else 1)]
+    initials = list(initials)
+    cfgs = [m.mujoco for m in members] if members else [scn.mujoco] * len(initials)
+    dists = _disturbances(scn, members)
+    dists = dists if isinstance(dists, list) else [dists] * len(initials)
+    idx = _contiguous_groups(list(range(len(initials))), n if split else 1)
 
-    def one(group, threads):
-        xs, ys, ths = zip(*group)
+    def one(ix, threads):
+        xs, ys, ths = zip(*(initials[i] for i in ix))
+        cf = [cfgs[i] for i in ix]
+        ds = [dists[i] for i in ix]
+        same_cfg = all(c == cf[0] for c in cf)
+        same_d = all(d is ds[0] for d in ds)
         return MujocoPlantBatch(
-            scn.mujoco, (xs, ys, ths), scn.disturbance.build(), scn.control_dt, scn.n_steps, scn.failure.theta_margin,
-            scn.failure.state_limit, threads,
+            cf[0] if same_cfg else cf, (xs, ys, ths), ds[0] if same_d else ds, scn.control_dt, scn.n_steps,
+            scn.failure.theta_margin, scn.failure.state_limit, threads,
         )  # fmt: skip
 
     if not split:
-        return one(groups[0], n)
-    return [one(g, 1) for g in groups]
+        return one(idx[0], n)
+    return [one(g, 1) for g in idx]
 
 
 def _contiguous_groups(items: list, n: int) -> list[list]:
@@ -125,34 +158,38 @@ def _contiguous_groups(items: list, n: int) -> list[list]:
 
 
 def run_mujoco_batch_metrics(
-    scn: Scenario, initials, nthread: int = 0, block_rows: int = BLOCK_ROWS, plant=None, split: bool = True
+    scn: Scenario, initials, nthread: int = 0, block_rows: int = BLOCK_ROWS, plant=None, split: bool = True, members=None
 ) -> list[dict]:
     """Like :func:`run_ideal_batch_metrics` on the MuJoCo plant, with ``mujoco.batch.Batch``.
 
     ``plant``: what :func:`make_mujoco_plant_batch` returned (built outside, e.g. to time the
-    run alone); otherwise built here with ``nthread`` and ``split``. Results are in the order of
-    ``initials`` whatever the split. Needs ground-truth feedback without raw forces
-    (:func:`batchable_physics`); other settings run one by one.
+    run alone); otherwise built here with ``nthread``, ``split`` and ``members`` (per-member
+    disturbances and model parameters). Results are in the order of ``initials`` whatever the
+    split. Needs ground-truth feedback without noise or raw forces (:func:`batchable_physics`);
+    other settings run one by one.
     """
-    plants = plant if plant is not None else make_mujoco_plant_batch(scn, initials, nthread, split)
+    plants = plant if plant is not None else make_mujoco_plant_batch(scn, initials, nthread, split, members)
     if not isinstance(plants, list):
-        return _run_mujoco_group(scn, plants, block_rows)
-    if len(plants) == 1:
-        return _run_mujoco_group(scn, plants[0], block_rows)
+        plants = [plants]
+    dists = _disturbances(scn, members) if members else None
+    bounds = [d.bounds() for d in dists] if isinstance(dists, list) else None
+    starts = np.cumsum([0] + [q.batch for q in plants])
+    jobs = [(q, bounds[starts[i] : starts[i + 1]] if bounds else None) for i, q in enumerate(plants)]
+    if len(jobs) == 1:
+        return _run_mujoco_group(scn, *jobs[0], block_rows)
     from concurrent.futures import ThreadPoolExecutor
 
-    with ThreadPoolExecutor(max_workers=len(plants), thread_name_prefix="ftctrl-physics") as pool:
-        parts = list(pool.map(lambda p: _run_mujoco_group(scn, p, block_rows), plants))
+    with ThreadPoolExecutor(max_workers=len(jobs), thread_name_prefix="ftctrl-physics") as pool:
+        parts = list(pool.map(lambda job: _run_mujoco_group(scn, *job, block_rows), jobs))
     return [res for part in parts for res in part]
 
 
-def _run_mujoco_group(scn: Scenario, plant, block_rows: int) -> list[dict]:
+def _run_mujoco_group(scn: Scenario, plant, bounds, block_rows: int) -> list[dict]:
     controller = scn.controller.build()
-    dist = scn.disturbance.build()
     names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
     acc = metrics.BatchMetrics(
         plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller,
-        dist.bounds(),
+        bounds if bounds is not None else scn.disturbance.build().bounds(),
     )  # fmt: skip
     out = simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
     for i, res in enumerate(out):

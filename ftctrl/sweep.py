@@ -278,7 +278,9 @@ def _short(labels: dict) -> str:
 
 
 def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
-    """Group runs into tasks: runs on one plant that differ only in the initial pose are batched."""
+    """Group runs into tasks. Batchable runs on one plant that differ only in what a batch can
+    hold per member (initial pose, disturbance; on the MuJoCo plant also the model parameters
+    in ``PER_MEMBER_KEYS``) share a batch of at most ``sweep.batch`` members."""
     from . import runner
 
     groups: dict[str, list[RunSpec]] = {}
@@ -289,8 +291,7 @@ def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
             scn["plant"] == "mujoco" and runner.batchable_physics(scenario_mod.from_data(scn))
         )
         if batchable and not sweep.timeseries:
-            key = json.dumps({k: v for k, v in scn.items() if k not in ("initial", "name")}, sort_keys=True)
-            groups.setdefault(key, []).append(r)
+            groups.setdefault(_batch_key(scn), []).append(r)
         else:
             singles.append([r])
     tasks = []
@@ -298,6 +299,22 @@ def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
         for i in range(0, len(members), sweep.batch):
             tasks.append(members[i : i + sweep.batch])
     return tasks + singles
+
+
+def _batch_key(scn: dict) -> str:
+    """What members of one batch share: the scenario without its per-member parts."""
+    key = {k: v for k, v in scn.items() if k not in ("initial", "name", "disturbance")}
+    if scn["plant"] == "ideal":
+        key.pop("mujoco", None)  # the ideal plant does not read it
+    else:
+        from .plants.physics import PER_MEMBER_KEYS
+
+        m = dict(key.get("mujoco") or {})
+        for k in PER_MEMBER_KEYS:
+            m.pop(k, None)
+        m["payload"] = bool((scn.get("mujoco") or {}).get("payload_mass", 0.0))  # adds a geom: changes the layout
+        key["mujoco"] = m
+    return json.dumps(key, sort_keys=True, default=str)
 
 
 def run_task(members: list[RunSpec], out_dir: str | None = None, timeseries: bool = False, nthread: int = 0) -> list[dict]:
@@ -311,9 +328,9 @@ def run_task(members: list[RunSpec], out_dir: str | None = None, timeseries: boo
     if not timeseries and (plant == "ideal" or (plant == "mujoco" and runner.batchable_physics(scns[0]))):
         initials = [(s.initial.x, s.initial.y, s.initial.theta) for s in scns]
         if plant == "ideal":
-            results = runner.run_ideal_batch_metrics(scns[0], initials)
+            results = runner.run_ideal_batch_metrics(scns[0], initials, members=scns)
         else:
-            results = runner.run_mujoco_batch_metrics(scns[0], initials, nthread=nthread)
+            results = runner.run_mujoco_batch_metrics(scns[0], initials, nthread=nthread, members=scns)
         for r, res in zip(members, results):
             records.append(_record(r, [dict(res, plant=plant)], None))
         return records

@@ -222,3 +222,43 @@ def test_batched_physics_equals_single_runs_member_by_member(split):
                 assert got == v, (ic, k)
             else:
                 assert got == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
+
+
+def test_batched_physics_per_member_models_and_disturbances_equal_single_runs():
+    # members differing in friction, payload, servo gain and disturbance amplitude share one
+    # Batch (Batch.set_models, a per-member wrench), split over two threads; each equals its
+    # single run
+    base = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
+                         ["plant=mujoco", "duration=2.0", "disturbance.preset=case2"])  # fmt: skip
+    over = [{"mujoco.friction": 1.0, "mujoco.payload_mass": 5.0},
+            {"mujoco.friction": 0.4, "mujoco.payload_mass": 20.0, "mujoco.servo_kv": 6.0},
+            {"mujoco.friction": 0.7, "mujoco.payload_mass": 1.0, "disturbance.preset": "case3"}]  # fmt: skip
+    members = [scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
+                             ["plant=mujoco", "duration=2.0", "disturbance.preset=case2",
+                              *[f"{k}={v}" for k, v in o.items()]]) for o in over]  # fmt: skip
+    ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (1.5, 0.2, -0.1)]
+    plants = runner.make_mujoco_plant_batch(base, ics, 2, members=members)
+    assert [p.batch for p in plants] == [2, 1]
+    assert plants[0].sim.models is not None  # one compiled model per member
+    batch = runner.run_mujoco_batch_metrics(base, ics, plant=plants, members=members)
+    for ic, one, res in zip(ics, members, batch):
+        single = runner.run(scenario.from_data({**one.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))}))[0]
+        assert (res["failure"] is None) == (single.status == "ok")
+        for k in ("x", "y", "theta", "z0", "z1", "z2"):
+            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), (ic, k)
+        for k in ("peak_torque", "peak_slip_lateral", "rms_slip_lateral", "energy", "iae", "d1_bar", "fixed_time_bound"):
+            v = single.metrics[k]
+            assert res["metrics"][k] == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
+    # the members really differ (else the test would not test anything)
+    assert len({round(r["metrics"]["rms_slip_lateral"], 9) for r in batch}) == 3
+
+
+def test_batch_refuses_members_whose_models_differ_in_layout():
+    from ftctrl.plants.physics import MujocoPlantBatch
+
+    a = MujocoSpec(payload_mass=0.0)
+    b = MujocoSpec(payload_mass=5.0)  # adds a geom
+    with pytest.raises(ValueError, match="differ"):
+        MujocoPlantBatch([a, b], ((1.0, 1.0), (0.0, 0.0), (0.0, 0.0)), PRESETS["none"], 1e-3, 100)
+    with pytest.raises(ValueError, match="differ in mujoco"):
+        MujocoPlantBatch([a, MujocoSpec(feedback="odometry")], ((1.0, 1.0), (0.0, 0.0), (0.0, 0.0)), PRESETS["none"], 1e-3, 100)

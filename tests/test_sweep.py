@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
@@ -192,3 +193,32 @@ def test_sweep_rerun_bad_mode_is_bad_input(sweep_file, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--rerun" in err[0]
     assert not out.exists()
+
+
+def test_disturbance_and_model_axes_are_batched_and_equal_single_runs(tmp_path):
+    # ideal: members differing in disturbance amplitude and phase share one batch (a per-member
+    # disturbance); physics: friction and payload too (a per-member model); rows equal the
+    # members run one by one
+    base = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "robustness_base.yaml"
+    p = tmp_path / "mc.yaml"
+    p.write_text(
+        f"name: mc\nbase: {base}\nset: {{duration: 1.5}}\naxes:\n"
+        "  - grid: {plant: [ideal, mujoco]}\n"
+        "  - random: {n: 3, seed: 4, keys: {disturbance.D0.0.amplitude: {uniform: [0.0, 0.05]},"
+        " disturbance.D1.0.phase: {uniform: [0.0, 6.28]}, mujoco.friction: {uniform: [0.4, 1.0]},"
+        " mujoco.payload_mass: {uniform: [1.0, 20.0]}}}\n"
+    )
+    sw = sweep.load(p)
+    tasks = sweep.plan(sw, list(sw.runs))
+    assert sorted(len(t) for t in tasks) == [3, 3]  # one batch per plant
+    out = tmp_path / "o"
+    sweep.execute(sw, out)
+    rows = table(out / "results.parquet")
+    for r, row in zip(sw.runs, rows):
+        single = runner.run(scenario.from_data(r.scenario))[0]
+        assert row["status"] == single.status
+        for k in ("energy", "iae", "peak_u1", "d0_bar", "fixed_time_bound"):
+            assert row[k] == pytest.approx(single.metrics[k], rel=1e-6, abs=1e-9), (row["plant"], k)
+        if row["plant"] == "mujoco":
+            assert row["rms_slip_lateral"] == pytest.approx(single.metrics["rms_slip_lateral"], rel=1e-6)
+        assert row["final.x"] == pytest.approx(single.trajectory.final["x"], rel=1e-6, abs=1e-9)

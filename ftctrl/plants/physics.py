@@ -487,37 +487,99 @@ def _yaw_inertia(m: mujoco.MjModel, root: int) -> float:
     return float(total)
 
 
+# mujoco: keys that may differ between the members of one batch: they change model parameters,
+# not the MjData layout (payload_mass > 0 adds a geom, so 0 and > 0 never share a batch)
+PER_MEMBER_KEYS = ("friction", "payload_mass", "servo_kv", "torque_limit", "wheel_speed_limit", "impratio")
+
+
+def layout(model: mujoco.MjModel) -> tuple:
+    """Every size of ``model`` (its ``n*`` integers): equal tuples give MjData the same layout."""
+    return tuple((k, getattr(model, k)) for k in sorted(dir(model)) if k.startswith("n") and isinstance(getattr(model, k), int))
+
+
+def _without_per_member(cfg: MujocoSpec) -> MujocoSpec:
+    """``cfg`` with the :data:`PER_MEMBER_KEYS` blanked (payload kept as present or not)."""
+    import dataclasses
+
+    return dataclasses.replace(cfg, friction=None, servo_kv=None, torque_limit=None, wheel_speed_limit=None, impratio=None,
+                               payload_mass=1.0 if cfg.payload_mass > 0 else 0.0)  # fmt: skip
+
+
 class MujocoPlantBatch:
     """Many copies of the MuJoCo plant stepped together by ``mujoco.batch.Batch`` (C threads,
     bound arrays), for sweeps: the controller runs vectorised over the members.
 
     Same arguments as :class:`MujocoPlant`, with ``initial`` three arrays of shape (batch,), and
-    ``nthread`` threads (0: all CPUs). ``step`` returns the new chained state and a mask of the
-    members that failed this step (as :class:`~ftctrl.plants.ideal.IdealPlantBatch`). Raw
-    ``mujoco.forces`` are not supported here (run those scenarios one by one). Physics metrics
-    (peak torque, saturation time, slip) are accumulated as the members run.
+    ``nthread`` threads (0: all CPUs). ``cfg`` and ``disturbance`` may be one for all members or
+    a list, one per member: members then differ in the :data:`PER_MEMBER_KEYS` model parameters
+    (each runs on its own compiled model, ``Batch.set_models``) and in their disturbance; every
+    other ``mujoco:`` setting must be equal (ValueError otherwise). ``step`` returns the new
+    chained state and a mask of the members that failed this step (as
+    :class:`~ftctrl.plants.ideal.IdealPlantBatch`). Raw ``mujoco.forces`` are not supported here
+    (run those scenarios one by one). Physics metrics (peak torque, saturation time, slip) are
+    accumulated as the members run.
     """
 
     name = "mujoco"
 
-    def __init__(self, cfg: MujocoSpec, initial, disturbance, dt, n_steps, theta_margin=1e-3, state_limit=1e6, nthread=0):
-        if cfg.forces:
-            raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
+    def __init__(self, cfg, initial, disturbance, dt, n_steps, theta_margin=1e-3, state_limit=1e6, nthread=0):
         import mujoco.batch
 
-        self.proto = MujocoPlant(cfg, (0.0, 0.0, 0.0), disturbance, dt, n_steps, theta_margin, state_limit)
-        p = self.proto
-        self.cfg, self.dt, self.n_steps, self.n_sub = cfg, p.dt, p.n_steps, p.n_sub
-        self.theta_max, self.state_limit = p.theta_max, state_limit
         self.x0, self.y0, self.th0 = (np.asarray(v, dtype=float) for v in initial)
-        self.batch = self.x0.shape[0]
+        B = self.batch = self.x0.shape[0]
+        cfgs = list(cfg) if isinstance(cfg, (list, tuple)) else [cfg] * B
+        dists = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance] * B
+        if len(cfgs) != B or len(dists) != B:
+            raise ValueError(f"{B} members but {len(cfgs)} mujoco configs and {len(dists)} disturbances")
+        if any(c.forces for c in cfgs):
+            raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
+        shared = _without_per_member(cfgs[0])
+        for c in cfgs[1:]:
+            if _without_per_member(c) != shared:
+                raise ValueError(f"batch members differ in mujoco: keys other than {', '.join(PER_MEMBER_KEYS)}")
+        protos: dict = {}  # one plant (compiled model) per distinct config
+        for c, dist in zip(cfgs, dists):
+            if c not in protos:
+                protos[c] = MujocoPlant(c, (0.0, 0.0, 0.0), dist, dt, n_steps, theta_margin, state_limit)
+        self.proto = p = protos[cfgs[0]]
+        sig = layout(p.model)
+        if any(layout(q.model) != sig or q.n_sub != p.n_sub for q in protos.values()):
+            raise ValueError("batch members' models differ in layout or timestep (e.g. payload_mass 0 and > 0)")
+        self.cfg, self.dt, self.n_steps, self.n_sub = cfgs[0], p.dt, p.n_steps, p.n_sub
+        self.theta_max, self.state_limit = p.theta_max, state_limit
+        # per-member constants (scalars when every member shares one config)
+        each = [protos[c] for c in cfgs]
+
+        def per_member(get):
+            return get(p) if len(protos) == 1 else np.array([get(q) for q in each])
+
+        self.m_eff, self.I_eff = per_member(lambda q: q.m_eff), per_member(lambda q: q.I_eff)
+        self.b_v, self.b_w = per_member(lambda q: q.b_v), per_member(lambda q: q.b_w)
+        self.radius, self.track = per_member(lambda q: q.geo.radius), per_member(lambda q: q.geo.track)
+        self.w_max = per_member(lambda q: q.drive.w_max)
+        # per-member disturbance wrench: (n_steps,) arrays when shared, (n_steps, batch) otherwise
+        if all(d is dists[0] for d in dists):
+            self._wrench, self._use_d, self.D_at = p._wrench, p._use_d, p.D_at
+        else:
+            cache: dict = {}
+            parts = []
+            for d in dists:
+                key = id(d)
+                if key not in cache:
+                    cache[key] = (p._disturbance_wrench(d), p._use_d, p.D_at)
+                parts.append(cache[key])
+            self._wrench = tuple(np.stack([w[0][j] for w in parts], axis=1) for j in range(4))
+            self._use_d = any(w[1] for w in parts)
+            self.D_at = tuple(np.stack([w[2][j] for w in parts], axis=1) for j in range(2))
+            p._wrench, p._use_d, p.D_at = p._disturbance_wrench(dists[0]), p._use_d, p.D_at
         # one thread: step in the calling thread (no worker to hand off to; see runner's threaded split)
-        self.sim = mujoco.batch.Batch(p.model, self.batch, nthread=nthread, persistent=nthread != 1)
+        self.sim = mujoco.batch.Batch(p.model, B, nthread=nthread, persistent=nthread != 1)
+        if len(protos) > 1:
+            self.sim.set_models([q.model for q in each])
         self.qpos, self.qvel, self.ctrl = self.sim.bind("qpos"), self.sim.bind("qvel"), self.sim.bind("ctrl")
         self.xfrc, self.sens, self.time = self.sim.bind("xfrc_applied"), self.sim.bind("sensordata"), self.sim.bind("time")
         self.act = self.sim.bind("act") if p.model.na else None
         self.soff = int(p.model.sensor(SENSORS[0]).adr[0])
-        self.D_at = p.D_at
         self.reset()
 
     def reset(self):
@@ -575,7 +637,7 @@ class MujocoPlantBatch:
     def _wheel_commands(self, v, om):
         """Vectorised :meth:`DiffDrive.wheel_commands` (same rules)."""
         d = self.proto.drive
-        R, h, wm = d.radius, 0.5 * d.track, d.w_max
+        R, h, wm = self.radius, 0.5 * self.track, self.w_max
         wl, wr = (v - h * om) / R, (v + h * om) / R
         sat = (np.abs(wl) > wm) | (np.abs(wr) > wm)
         if not sat.any():
@@ -602,12 +664,12 @@ class MujocoPlantBatch:
         self.ctrl[:, geo.act_l] = wl_c
         self.ctrl[:, geo.act_r] = wr_c
         self._accumulate(alive, full, sat)
-        if p._use_d:
+        if self._use_d:
             th = self._pose[2]
-            d0, d1, r0, r1 = (w[k] for w in p._wrench)
+            d0, d1, r0, r1 = (w[k] for w in self._wrench)
             cc, ss = np.cos(th), np.sin(th)
-            F = p.m_eff * (r0 / cc) + p.b_v * (d0 / cc)
-            tau = p.I_eff * (r1 * cc * cc) + p.b_w * (d1 * cc * cc)
+            F = self.m_eff * (r0 / cc) + self.b_v * (d0 / cc)
+            tau = self.I_eff * (r1 * cc * cc) + self.b_w * (d1 * cc * cc)
             self.xfrc[:, p.chassis, 0] = F * cc
             self.xfrc[:, p.chassis, 1] = F * ss
             self.xfrc[:, p.chassis, 5] = tau
@@ -662,13 +724,13 @@ class MujocoPlantBatch:
     def _accumulate(self, alive, full, sat):
         """Per-step physics metrics from the sensors (peak torque, saturation, slip) of the
         members still running (before the step, as :class:`MujocoPlant` records them)."""
-        geo, a = self.proto.geo, self.acc
+        a = self.acc
         s = self.sens[:, self.soff : self.soff + N_SENSORDATA].T.copy()  # (12, batch), contiguous rows
         vx, vy, gz, wl, wr, tl, tr = s[0], s[1], s[5], s[8], s[9], s[10], s[11]
-        h = 0.5 * geo.track
+        h, R = 0.5 * self.track, self.radius
         torque = np.maximum(np.abs(tl), np.abs(tr))
         lat = np.abs(vy)
-        slip = np.maximum(np.abs(geo.radius * wl - (vx - gz * h)), np.abs(geo.radius * wr - (vx + gz * h)))
+        slip = np.maximum(np.abs(R * wl - (vx - gz * h)), np.abs(R * wr - (vx + gz * h)))
         if full:
             np.maximum(a["peak_torque"], torque, out=a["peak_torque"])
             a["sat_steps"] += sat
@@ -690,7 +752,7 @@ class MujocoPlantBatch:
         ql, qr = self.qpos[:, geo.qadr_l].copy(), self.qpos[:, geo.qadr_r].copy()
         dl, dr = ql - self._enc[0], qr - self._enc[1]
         self._enc = (ql, qr)
-        R, L = geo.radius, geo.track
+        R, L = self.radius, self.track
         ds, dth = 0.5 * R * (dl + dr), R * (dr - dl) / L
         x, y, th = self._odo
         mid = th + 0.5 * dth
