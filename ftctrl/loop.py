@@ -165,7 +165,10 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     z = plant.reset()
     mem = tuple(np.full(B, m, dtype=float) for m in controller.initial_memory())
     n_sig, n_mem = len(controller.signal_names), len(controller.memory_names)
-    ncol = 6 + n_sig + n_mem
+    # a plant whose controller sees something other than the true pose (noise, odometry) adds
+    # the true pose as columns for the metrics (``metric_columns``, ``metric_values()``)
+    extra = tuple(getattr(plant, "metric_columns", ()))
+    ncol = 6 + n_sig + n_mem + len(extra)
     block_rows = max(1, min(block_rows, n_steps))
     buf = np.empty((block_rows, ncol, B))
     alive_buf = np.empty((block_rows, B), dtype=bool)
@@ -193,6 +196,9 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
                 row[6 + i] = s
             for i, m in enumerate(mem):
                 row[6 + n_sig + i] = m
+            if extra:
+                for i, v in enumerate(plant.metric_values()):
+                    row[6 + n_sig + n_mem + i] = v
             z, failed_now = plant.step(k, u0, u1, alive)
             if failed_now.any():
                 for i in np.flatnonzero(failed_now):
@@ -227,7 +233,8 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
     logs = []
     final_z, mem, failures, rows_of = _batch_loop(controller, plant, n_steps, n_steps, lambda k0, r, a: logs.append(r))
     log = logs[0] if logs else np.empty((0, 6, B))
-    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names,
+             *getattr(plant, "metric_columns", ()))  # fmt: skip
     out = []
     for b in range(B):
         n_rows = int(rows_of[b])
@@ -261,5 +268,7 @@ def simulate_batch_metrics(controller: Controller, plant, n_steps: int, metrics,
         final = {"t": float(tf), "z0": zf[0], "z1": zf[1], "z2": zf[2]}
         final.update({m: float(v) for m, v in zip(controller.memory_names, memf)})
         final.update({"x": zf[0], "y": zf[1], "theta": float(np.arctan(zf[2]))})
+        if failures[b] is None and hasattr(plant, "true_final"):  # physics: the pose itself, not the feedback
+            final.update(plant.true_final(b))
         out.append({"final": final, "failure": failures[b], "metrics": metrics.result(b, final, failures[b] is not None)})
     return out

@@ -207,11 +207,13 @@ def _last_true(mask: np.ndarray, k0: int) -> np.ndarray:
 
 
 class BatchMetrics:
-    """Streaming form of :func:`compute` for a batch of ideal runs, without a full log.
+    """Streaming form of :func:`compute` for a batch of runs, without a full log.
 
-    :func:`ftctrl.loop.simulate_batch` (``record=False``) feeds it blocks of rows, shape
-    (rows, columns, batch), with a mask of the members alive at each row; :meth:`result` gives,
-    per member, the same dict as :func:`compute` on that member's trajectory (tests check it).
+    :func:`ftctrl.loop.simulate_batch_metrics` feeds it blocks of rows, shape (rows, columns,
+    batch), with a mask of the members alive at each row; :meth:`result` gives, per member, the
+    same dict as :func:`compute` on that member's trajectory (tests check it). The state errors
+    are on the true pose: columns ``x, y, theta`` where the plant adds them (physics with noisy
+    or odometry feedback), else the chained state the controller saw.
     """
 
     def __init__(self, batch, names, dt, n_steps, tolerance=0.01, sigma_tolerance=0.01, controller=None, d_bounds=None):
@@ -222,6 +224,7 @@ class BatchMetrics:
         B = batch
         self.last_out = {k: np.full(B, -1, dtype=np.int64) for k in ("x", "y", "theta")}
         self.has_sigma = "sigma" in self.col
+        self.has_pose = all(k in self.col for k in ("x", "y", "theta"))
         self.sig_last_def = np.full(B, -1, dtype=np.int64)
         self.sig_last_out = np.full(B, -1, dtype=np.int64)
         zero = np.zeros(B)
@@ -241,8 +244,11 @@ class BatchMetrics:
         n = block.shape[0]
         full = bool(alive.all())  # the common block: every member alive on every row, no masking
         z0, z1, z2 = block[:, c["z0"]], block[:, c["z1"]], block[:, c["z2"]]
-        th = np.arctan(z2)
-        ax, ay, ath = np.abs(z0), np.abs(z1), np.abs(th)
+        if self.has_pose:  # the true pose, where the controller sees something else (noise, odometry)
+            px, py, th = block[:, c["x"]], block[:, c["y"]], block[:, c["theta"]]
+        else:
+            px, py, th = z0, z1, np.arctan(z2)
+        ax, ay, ath = np.abs(px), np.abs(py), np.abs(th)
         # the overall error max(|x|, |y|, |theta|) is out of tolerance exactly when one of them is,
         # so its last out-of-tolerance row is the latest of the three (taken in result())
         for key, v in (("x", ax), ("y", ay), ("theta", ath)):
@@ -261,7 +267,7 @@ class BatchMetrics:
         a = ax + ay + ath
         if full:
             sm["a"] += a.sum(axis=0)
-            sm["a2"] += np.einsum("ij,ij->j", z0, z0) + np.einsum("ij,ij->j", z1, z1) + np.einsum("ij,ij->j", th, th)
+            sm["a2"] += np.einsum("ij,ij->j", px, px) + np.einsum("ij,ij->j", py, py) + np.einsum("ij,ij->j", th, th)
             sm["ta"] += np.einsum("ij,ij->j", t, a)
             sm["e0"] += np.einsum("ij,ij->j", u0, u0)
             sm["e1"] += np.einsum("ij,ij->j", u1, u1)
@@ -272,7 +278,7 @@ class BatchMetrics:
         else:
             a = np.where(alive, a, 0.0)
             sm["a"] += a.sum(axis=0)
-            sm["a2"] += np.where(alive, z0 * z0 + z1 * z1 + th * th, 0.0).sum(axis=0)
+            sm["a2"] += np.where(alive, px * px + py * py + th * th, 0.0).sum(axis=0)
             sm["ta"] += (t * a).sum(axis=0)
             sm["e0"] += np.where(alive, u0 * u0, 0.0).sum(axis=0)
             sm["e1"] += np.where(alive, u1 * u1, 0.0).sum(axis=0)
@@ -317,11 +323,11 @@ class BatchMetrics:
         return (float(v[1]), float(v[2]), float(v[3])), tuple(float(x) for x in v[4:]), float(v[0])
 
     def result(self, b: int, final: dict, failed: bool) -> dict:
-        """Metrics of member ``b``; ``final`` holds its final state (``t, z0, z1, z2, ...``)."""
+        """Metrics of member ``b``; ``final`` holds its final state (``t, z0, z1, z2, x, y, theta``)."""
         dt = self.dt
         n = int(self.rows[b])
         ok = not failed
-        fx, fy, fth = abs(final["z0"]), abs(final["z1"]), abs(math.atan(final["z2"]))
+        fx, fy, fth = abs(final["x"]), abs(final["y"]), abs(final["theta"])
         fe = {"all": max(fx, fy, fth), "x": fx, "y": fy, "theta": fth}
 
         def settle(key):

@@ -165,8 +165,8 @@ def run_mujoco_batch_metrics(
     ``plant``: what :func:`make_mujoco_plant_batch` returned (built outside, e.g. to time the
     run alone); otherwise built here with ``nthread``, ``split`` and ``members`` (per-member
     disturbances and model parameters). Results are in the order of ``initials`` whatever the
-    split. Needs ground-truth feedback without noise or raw forces (:func:`batchable_physics`);
-    other settings run one by one.
+    split. Raw ``mujoco.forces`` are not batched (:func:`batchable_physics`): such scenarios run
+    one by one.
     """
     plants = plant if plant is not None else make_mujoco_plant_batch(scn, initials, nthread, split, members)
     if not isinstance(plants, list):
@@ -186,7 +186,7 @@ def run_mujoco_batch_metrics(
 
 def _run_mujoco_group(scn: Scenario, plant, bounds, block_rows: int) -> list[dict]:
     controller = scn.controller.build()
-    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names)
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names, *plant.metric_columns)
     acc = metrics.BatchMetrics(
         plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller,
         bounds if bounds is not None else scn.disturbance.build().bounds(),
@@ -199,9 +199,9 @@ def _run_mujoco_group(scn: Scenario, plant, bounds, block_rows: int) -> list[dic
 
 
 def batchable_physics(scn: Scenario) -> bool:
-    """Whether :func:`run_mujoco_batch_metrics` applies (ground truth, no noise, no raw forces)."""
-    m = scn.mujoco
-    return m.feedback == "ground_truth" and m.noise.position_std == 0 and m.noise.heading_std == 0 and not m.forces
+    """Whether :func:`run_mujoco_batch_metrics` applies: no raw ``mujoco.forces`` (feedback,
+    noise and the per-member model parameters are all handled by the batch)."""
+    return not scn.mujoco.forces
 
 
 def _metrics(scn: Scenario, traj: Trajectory, controller) -> dict:

@@ -262,3 +262,31 @@ def test_batch_refuses_members_whose_models_differ_in_layout():
         MujocoPlantBatch([a, b], ((1.0, 1.0), (0.0, 0.0), (0.0, 0.0)), PRESETS["none"], 1e-3, 100)
     with pytest.raises(ValueError, match="differ in mujoco"):
         MujocoPlantBatch([a, MujocoSpec(feedback="odometry")], ((1.0, 1.0), (0.0, 0.0), (0.0, 0.0)), PRESETS["none"], 1e-3, 100)
+
+
+@pytest.mark.parametrize("feedback", ["ground_truth", "odometry"])
+def test_batched_physics_with_noise_and_odometry_equals_single_runs(feedback):
+    # per-member noise (std and seed) and dead-reckoning feedback: the controller sees a noisy
+    # or drifting pose, the metrics are on the true pose, in the batch as in a single run
+    f = ROOT / "scenarios" / "physics_low_friction.yaml"
+    common = ["plant=mujoco", "duration=1.5", "mujoco.friction=1.0", f"mujoco.feedback={feedback}"]
+    over = [["mujoco.noise.position_std=0.004", "mujoco.noise.heading_std=0.003", "mujoco.noise.seed=1"],
+            ["mujoco.noise.position_std=0.002", "mujoco.noise.seed=2"],
+            [],
+            ["mujoco.noise.heading_std=0.005", "mujoco.noise.seed=1"]]  # fmt: skip
+    members = [scenario.load(f, [*common, *o]) for o in over]
+    ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (1.5, 0.2, -0.1), (0.8, 0.8, 0.3)]
+    batch = runner.run_mujoco_batch_metrics(members[0], ics, nthread=2, members=members)
+    for ic, one, res in zip(ics, members, batch):
+        single = runner.run(scenario.from_data({**one.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))}))[0]
+        assert (res["failure"] is None) == (single.status == "ok")
+        for k in ("x", "y", "theta", "z0", "z1", "z2"):
+            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), (ic, k)
+        for k, v in single.metrics.items():
+            got = res["metrics"][k]
+            if v is None or isinstance(v, bool):
+                assert got == v, (ic, k)
+            else:
+                assert got == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
+    # the feedback really differed from the pose (noise or odometry drift reached the controller)
+    assert any(abs(r["final"]["z0"] - r["final"]["x"]) > 1e-6 for r in batch)

@@ -38,7 +38,7 @@ from ..disturbances import Disturbance
 from ..resources import data_dir
 from .base import Plant, RunFailure
 from .inverse_map import DiffDrive
-from .physics_config import Force, MujocoSpec
+from .physics_config import Force, MujocoSpec, SensorNoise
 
 _INTEGRATORS = {
     "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
@@ -489,7 +489,7 @@ def _yaw_inertia(m: mujoco.MjModel, root: int) -> float:
 
 # mujoco: keys that may differ between the members of one batch: they change model parameters,
 # not the MjData layout (payload_mass > 0 adds a geom, so 0 and > 0 never share a batch)
-PER_MEMBER_KEYS = ("friction", "payload_mass", "servo_kv", "torque_limit", "wheel_speed_limit", "impratio")
+PER_MEMBER_KEYS = ("friction", "payload_mass", "servo_kv", "torque_limit", "wheel_speed_limit", "impratio", "noise")
 
 
 def layout(model: mujoco.MjModel) -> tuple:
@@ -502,7 +502,7 @@ def _without_per_member(cfg: MujocoSpec) -> MujocoSpec:
     import dataclasses
 
     return dataclasses.replace(cfg, friction=None, servo_kv=None, torque_limit=None, wheel_speed_limit=None, impratio=None,
-                               payload_mass=1.0 if cfg.payload_mass > 0 else 0.0)  # fmt: skip
+                               noise=SensorNoise(), payload_mass=1.0 if cfg.payload_mass > 0 else 0.0)  # fmt: skip
 
 
 class MujocoPlantBatch:
@@ -572,6 +572,15 @@ class MujocoPlantBatch:
             self._use_d = any(w[1] for w in parts)
             self.D_at = tuple(np.stack([w[2][j] for w in parts], axis=1) for j in range(2))
             p._wrench, p._use_d, p.D_at = p._disturbance_wrench(dists[0]), p._use_d, p.D_at
+        # feedback noise per member: each draws what a single run with its seed draws
+        self.pos_std = np.array([c.noise.position_std for c in cfgs])
+        self.head_std = np.array([c.noise.heading_std for c in cfgs])
+        self._noisy = bool(np.any(self.pos_std > 0) or np.any(self.head_std > 0))
+        seeds = sorted({c.noise.seed for c in cfgs})
+        self._seeds = seeds
+        self._seed_of = np.array([seeds.index(c.noise.seed) for c in cfgs])
+        # the controller sees something other than the true pose: the loop also logs the pose
+        self.metric_columns = ("x", "y", "theta") if (self._noisy or self.cfg.feedback == "odometry") else ()
         # one thread: step in the calling thread (no worker to hand off to; see runner's threaded split)
         self.sim = mujoco.batch.Batch(p.model, B, nthread=nthread, persistent=nthread != 1)
         if len(protos) > 1:
@@ -606,7 +615,8 @@ class MujocoPlantBatch:
         B = self.batch
         self._odo = [self.x0.copy(), self.y0.copy(), self.th0.copy()]
         self._enc = (self.qpos[:, p.geo.qadr_l].copy(), self.qpos[:, p.geo.qadr_r].copy())
-        self._rng = np.random.default_rng(self.cfg.noise.seed)
+        self._rngs = [np.random.default_rng(sd) for sd in self._seeds]
+        self._noise_block, self._noise_next = None, 0
         self._pose = (self.x0.copy(), self.y0.copy(), self.th0.copy())
         self._bad = np.full((3, B), np.nan)
         self._reasons = [""] * B
@@ -624,15 +634,29 @@ class MujocoPlantBatch:
 
     def _feedback(self, alive):
         x, y, th = self._odo if self.cfg.feedback == "odometry" else self._pose
-        nz = self.cfg.noise
-        if nz.position_std > 0 or nz.heading_std > 0:
-            e = self._rng.standard_normal(3)  # the same draws as a single run with this seed
-            x = x + nz.position_std * e[0]
-            y = y + nz.position_std * e[1]
-            th = th + nz.heading_std * e[2]
+        if self._noisy:
+            e = self._draw()
+            x = x + self.pos_std * e[:, 0]
+            y = y + self.pos_std * e[:, 1]
+            th = th + self.head_std * e[:, 2]
         self._theta_fb = th if alive.all() else np.where(alive, th, self._theta_fb)
         singular = alive & ~(np.abs(th) <= self.theta_max)
         return (x, y, np.tan(th)), singular
+
+    def _draw(self, chunk: int = 1024):
+        """This call's three standard normals for every member, (batch, 3): the ``k``-th call
+        gives the ``k``-th ``standard_normal(3)`` of its seed's generator, as in a single run
+        (drawn ``chunk`` calls at a time per distinct seed: the same sequence)."""
+        if self._noise_block is None or self._noise_next >= self._noise_block.shape[1]:
+            self._noise_block = np.stack([g.standard_normal((chunk, 3)) for g in self._rngs])
+            self._noise_next = 0
+        e = self._noise_block[self._seed_of, self._noise_next]
+        self._noise_next += 1
+        return e
+
+    def metric_values(self):
+        """The true pose at the current row (the loop logs it when ``metric_columns`` is set)."""
+        return self._pose
 
     def _wheel_commands(self, v, om):
         """Vectorised :meth:`DiffDrive.wheel_commands` (same rules)."""
