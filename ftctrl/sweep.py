@@ -301,6 +301,20 @@ def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
     return tasks + singles
 
 
+def spread(tasks: list[list[RunSpec]], workers: int) -> list[list[RunSpec]]:
+    """Halve the largest batches until there are at least ``workers`` tasks (so every worker
+    gets one); the members and their order within the sweep are unchanged."""
+    tasks = list(tasks)
+    while len(tasks) < workers:
+        i = max(range(len(tasks)), key=lambda j: len(tasks[j]), default=None)
+        if i is None or len(tasks[i]) < 2:
+            break
+        t = tasks.pop(i)
+        h = len(t) // 2
+        tasks[i:i] = [t[:h], t[h:]]
+    return tasks
+
+
 def _batch_key(scn: dict) -> str:
     """What members of one batch share: the scenario without its per-member parts."""
     key = {k: v for k, v in scn.items() if k not in ("initial", "name", "disturbance")}
@@ -410,7 +424,7 @@ def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers:
     out_dir.mkdir(parents=True, exist_ok=True)
     done = existing(out_dir, sweep)
     todo = [r for r in sweep.runs if r.run_id not in done]
-    tasks = plan(sweep, todo)
+    tasks = spread(plan(sweep, todo), workers if (executor == "dask" or workers > 1) else 1)
     progress = progress or _Progress(len(sweep.runs), len(done))
     _write_json_atomic(out_dir / "sweep.json", _sweep_meta(sweep))
     n_failed = 0
