@@ -5,7 +5,8 @@ use, scipy's ``solve_ivp`` on the same closed loop.
 Rows (12 s runs unless noted; "state-steps" = members x control steps):
 
 - ftctrl ideal single: ``runner.run_ideal`` on paper_case1_anftsmc (control_dt 1e-4);
-- ftctrl ideal batched: ``runner.run_ideal_batch_metrics`` with 1,000 members, streamed metrics;
+- ftctrl ideal batched: ``runner.run_ideal_batch_metrics`` with 1,000 members, streamed metrics,
+  in one process and split over one process per CPU; and 2,000 members per process (3 s);
 - scipy peers on the same closed loop (case 1, ANFTSMC paper gains, chained form): ``solve_ivp``
   RK45 (rtol 1e-3) with the law evaluated continuously over 6 s (past the T1 switch, where the
   sign terms force tiny steps; capped at 60 s of wall time), and ``solve_ivp`` called once per
@@ -129,8 +130,8 @@ def _warm(_):
     return 0
 
 
-def _batch_chunk(path, ics):
-    return len(runner.run_ideal_batch_metrics(scenario.load(path), ics))
+def _batch_chunk(path, ics, overrides=()):
+    return len(runner.run_ideal_batch_metrics(scenario.load(path, list(overrides)), ics))
 
 
 def main():
@@ -186,21 +187,34 @@ def main():
         t0 = time.perf_counter()
         list(pool.map(_batch_chunk, [str(ROOT / "scenarios" / "paper_case1_anftsmc.yaml")] * threads, chunks))
         w = time.perf_counter() - t0
-    rows.append([f"ftctrl ideal batched, 1,000 members, {threads} processes", "12 s", "120M state-steps", w / scn.duration,
-                 1000 * 120000 / w, (w / scn.duration) / ours])  # fmt: skip
+        rows.append([f"ftctrl ideal batched, 1,000 members, {threads} processes", "12 s", "120M state-steps",
+                     w / scn.duration, 1000 * 120000 / w, (w / scn.duration) / ours])  # fmt: skip
+        # larger batches amortise numpy's per-call cost: 2,000 members per process, 3 s horizon
+        big = 2000 * threads
+        rb, pb, tb = 10 ** rng.uniform(-2, 2, big), rng.uniform(-math.pi, math.pi, big), rng.uniform(-1.2, 1.2, big)
+        bics = [(float(r * math.cos(p)), float(r * math.sin(p)), float(t)) for r, p, t in zip(rb, pb, tb)]
+        chunks = [bics[i::threads] for i in range(threads)]
+        t0 = time.perf_counter()
+        list(pool.map(_batch_chunk, [str(ROOT / "scenarios" / "paper_case1_anftsmc.yaml")] * threads, chunks,
+                      [["duration=3.0"]] * threads))  # fmt: skip
+        w = time.perf_counter() - t0
+        label = f"ftctrl ideal batched, {big:,} members (2,000 per process), {threads} processes"
+        rows.append([label, "3 s", f"{big * 30000 / 1e6:.0f}M state-steps", w / 3.0, big * 30000 / w, (w / 3.0) / ours])
     scipy_rows(rows, ours)  # last: importing and running scipy slowed later threaded runs in the same process
     headers = ["what", "horizon", "work", "wall per simulated s [s]", "(state-)steps/s", "wall / ftctrl ideal single"]
     print(text_table(headers, rows))
     phys_single = next(r[4] for r in rows if r[0].startswith("ftctrl physics single"))
     phys_batch = next(r[4] for r in rows if r[0].startswith("ftctrl physics batched"))
     ideal_batch = next(r[4] for r in rows if r[0].startswith("ftctrl ideal batched"))
-    ideal_batch_pp = next(r[4] for r in rows if r[0].startswith("ftctrl ideal batched") and "processes" in r[0])
+    ideal_batch_pp = next(r[4] for r in rows if r[0].startswith("ftctrl ideal batched, 1,000") and "processes" in r[0])
+    ideal_batch_big = next(r[4] for r in rows if "per process" in r[0])
     ratios = {
         "physics single / raw mj_step": phys_single / (n / w_raw),
         f"physics batched / ({threads} x raw mj_step)": phys_batch / (threads * n / w_raw),
         f"raw Batch / ({threads} x raw mj_step)": (nsim * 1000 / w_braw) / (threads * n / w_raw),
         "ideal batched state-steps/s (1 process), millions": ideal_batch / 1e6,
         f"ideal batched state-steps/s ({threads} processes), millions": ideal_batch_pp / 1e6,
+        f"ideal batched state-steps/s ({threads} processes x 2,000 members), millions": ideal_batch_big / 1e6,
     }
     for k, v in ratios.items():
         print(f"{k}: {v:.3f}")
