@@ -6,7 +6,7 @@ Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
 - the closed loop of ``ftctrl`` (controller + inverse map + force disturbance + recording +
   feedback), ``runner.run_mujoco`` on a 12 s run at control_dt = 1 ms (one physics step per
   control step), without and with the paper's disturbance (case 1) and with odometry feedback;
-- batched, at nsim 256 and 1024 on all CPUs, against threads x raw single-thread ``mj_step``
+- batched, at nsim 256, 1024 and 2048 on all CPUs, against threads x raw single-thread ``mj_step``
   (the issue's reference) measured in the same block: ``mujoco.batch.Batch.step`` alone, one
   process per CPU each running raw ``mj_step`` at the same time (what the cores give together),
   and the batched closed loop (``MujocoPlantBatch``, controller vectorised over the members,
@@ -166,10 +166,11 @@ def target_line(rows) -> str:
     best = max(split, key=lambda r: r[6])
     verdict = "met" if best[6] >= 0.8 else "not met"
     return (f"Target: batched physics >= 0.8 x (threads x raw single-thread mj_step). Best batched closed loop: "
-            f"{best[6]:.3f} ({best[0].split(':')[0].replace('batched closed loop, ', '')}): **{verdict}** in this run. "
+            f"{best[6]:.3f} ({best[0].split(':')[0].replace('batched closed loop, ', '')}): **{verdict}** in this run "
+            f"(all sizes, split layout: {', '.join(f'{r[6]:.3f}' for r in split)}). "
             f"For scale, in the same blocks: raw `Batch.step` alone {', '.join(f'{r[6]:.3f}' for r in raw_b)}, and "
             f"independent processes stepping raw at the same time {', '.join(f'{r[6]:.3f}' for r in ceiling)} (nsim 256, "
-            "1024 blocks): two cores of this VM never give twice one core, so ~0.9 is the most any layout can reach here. "
+            "1024, 2048 blocks), the most this VM's cores gave together in each block (it drifts from run to run). "
             "The split layout (default) runs one group's controller while the other group's physics steps (mujoco.batch "
             "releases the GIL); one `Batch` with C threads leaves both cores idle while the controller runs.")  # fmt: skip
 
@@ -229,8 +230,8 @@ def main():
 
     with ProcessPoolExecutor(max_workers=threads) as pool:
         list(pool.map(_raw_rate, range(threads)))  # warm the workers
-        for nsim in (256, 1024):
-            rows.extend(batched_block(nsim, threads, reps, pool))
+        for nsim in (256, 1024, 2048):
+            rows.extend(batched_block(nsim, threads, max(2, reps - 2), pool))
     prof_rows, prof_total = profile_top([])
     wall = time.perf_counter() - t_start
     headers = [
