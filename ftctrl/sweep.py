@@ -6,7 +6,7 @@ A sweep file (YAML, loaded like a scenario, strictly)::
     base: paper_case1_anftsmc        # a bundled scenario name or a path (relative to this file)
     set: {duration: 12.0}             # optional: dotted keys applied to every run
     plant: ideal                      # optional: override the base scenario's plant
-    batch: 256                        # optional: max members of one batched ideal run
+    batch: 256                        # optional: max members of one batched run
     timeseries: false                 # optional: also write each run's time series (parquet)
     axes:                             # the runs are the product of the axes
       - grid: {controller.name: [anftsmc, defoort2016], disturbance.preset: [case1, case2]}
@@ -24,9 +24,11 @@ the same DIR skips runs already there with the same scenario hash), ``results.pa
 per run and plant: run id, axis values, scenario hash, status, failure, every metric, final
 state; rewritten atomically) and ``sweep.json`` (the sweep, its expansion and versions).
 
-Runs that differ only in their initial pose are batched: on the ideal plant one vectorised loop,
-on the MuJoCo plant ``mujoco.batch.Batch`` (ground-truth feedback without noise or raw forces),
-metrics streamed without a full log; all others (and ``timeseries: true``) run one by one.
+Runs on one plant that differ only in their initial pose, disturbance and (MuJoCo) the model
+parameters of ``ftctrl.plants.physics.PER_MEMBER_KEYS`` are batched (at most ``batch`` members):
+on the ideal plant one vectorised loop, on the MuJoCo plant ``mujoco.batch.Batch`` with a model
+per member (not with raw ``mujoco.forces``), metrics streamed without a full log; all others
+(``plant: both``, ``timeseries: true``) run one by one.
 """
 
 from __future__ import annotations
