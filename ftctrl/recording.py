@@ -373,12 +373,13 @@ class SweepRecorder:
 
     Entity paths (timeline ``run``: the run's index in the sweep):
 
-    - ``sweep/metrics/<metric>/<plant>``: each run's metric (Scalars, columnar per chunk of runs);
-    - ``sweep/initial/<plant>``: initial positions (Points2D), coloured by outcome (settled within
+    - ``sweep/metrics/<metric>/<series>``: each run's metric (Scalars, columnar per chunk of runs);
+      a series is the plant plus the values of the categorical axes (``ideal/anftsmc``);
+    - ``sweep/initial/<series>``: initial positions (Points2D), coloured by outcome (settled within
       the tolerance, not settled by the end, failed), labelled with the run's axis values;
-    - ``sweep/settling/<plant>``: (log10 |z(0)|, settling time) of the runs that settled, with the
+    - ``sweep/settling/<series>``: (log10 |z(0)|, settling time) of the runs that settled, with the
       fixed-time bound (32)-(33) as a line where the metrics give one;
-    - ``sweep/paths/<plant>``: x-y paths of runs whose time series were written (``timeseries:
+    - ``sweep/paths/<series>``: x-y paths of runs whose time series were written (``timeseries:
       true``), at most ``max_paths``;
     - ``events``: one text line per failed run; ``docs/sweep``: counts per plant and outcome.
 
@@ -401,6 +402,7 @@ class SweepRecorder:
         self._bound: dict[str, float] = {}
         self._n_paths = 0
         self._styled: set = set()
+        self._palette: dict[str, tuple[int, int, int]] = {}
         if not self.enabled:
             return
         self.rec = rr.RecordingStream("ftctrl", recording_id=f"sweep-{sweep.name}")
@@ -417,8 +419,8 @@ class SweepRecorder:
         by_plant: dict[str, list[tuple[dict, dict]]] = {}
         for r in records:
             for row in r["rows"]:
-                by_plant.setdefault(row["plant"], []).append((r, row))
-        for plant, items in by_plant.items():
+                by_plant.setdefault(_series(row["plant"], r["labels"]), []).append((r, row))
+        for plant, items in by_plant.items():  # plant: the series, "<plant>[/<categorical axis values>]"
             items.sort(key=lambda it: it[0]["index"])
             idx = np.array([it[0]["index"] for it in items], dtype=np.int64)
             for m in SWEEP_METRICS:
@@ -428,7 +430,7 @@ class SweepRecorder:
                     continue
                 ent = f"sweep/metrics/{m}/{plant}"
                 if ent not in self._styled:
-                    colour = list(PLANT_COLOURS.get(plant, (120, 120, 120)))
+                    colour = list(self._colour(plant))
                     rec.log(ent, rr.SeriesPoints(colors=[colour], names=[f"{m} ({plant})"], marker_sizes=[3.0]), static=True)
                     self._styled.add(ent)
                 rec.send_columns(ent, indexes=[rr.TimeColumn("run", sequence=idx[keep])],
@@ -463,16 +465,24 @@ class SweepRecorder:
                                                           radii=[radius], show_labels=False))  # fmt: skip
             if self._settle.get(plant):
                 arr = np.array(self._settle[plant])
-                rec.log(f"sweep/settling/{plant}/runs", rr.Points2D(arr, colors=[PLANT_COLOURS.get(plant, (120, 120, 120))],
-                                                                   radii=[0.02]))  # fmt: skip
+                rec.log(f"sweep/settling/{plant}/runs", rr.Points2D(arr, colors=[self._colour(plant)], radii=[0.02]))
                 if plant in self._bound:
                     lo, hi, b = float(arr[:, 0].min()) - 0.2, float(arr[:, 0].max()) + 0.2, self._bound[plant]
                     line = rr.LineStrips2D([[(lo, b), (hi, b)]], colors=[(200, 30, 30)], labels=["fixed-time bound"])
                     rec.log(f"sweep/settling/{plant}/bound", line)
 
-    def _path(self, r: dict, plant: str) -> None:
+    def _colour(self, series: str) -> tuple[int, int, int]:
+        """The plant's colour for a plain plant series, else one of a palette per series."""
+        if series in PLANT_COLOURS:
+            return PLANT_COLOURS[series]
+        if series not in self._palette:
+            self._palette[series] = SERIES_PALETTE[len(self._palette) % len(SERIES_PALETTE)]
+        return self._palette[series]
+
+    def _path(self, r: dict, series: str) -> None:
         if self._n_paths >= self.max_paths:
             return
+        plant = series.split("/")[0]
         f = self.out_dir / "runs" / r["run_id"] / f"{plant}.parquet"
         if not f.exists():
             return
@@ -483,7 +493,7 @@ class SweepRecorder:
         step = max(1, x.size // 500)
         self.rec.set_time("run", sequence=int(r["index"]))
         self.rec.log(f"sweep/paths/{plant}/{r['run_id']}", rr.LineStrips2D([np.column_stack([x[::step], y[::step]])],
-                     colors=[PLANT_COLOURS.get(plant, (120, 120, 120))], radii=[0.005]), static=False)  # fmt: skip
+                     colors=[self._colour(plant)], radii=[0.005]))  # fmt: skip
         self._n_paths += 1
 
     def finish(self) -> None:
@@ -504,6 +514,16 @@ class SweepRecorder:
                 pass
         if self.kind == "save":
             self.rec.disconnect()
+
+
+SERIES_PALETTE = ((70, 130, 220), (235, 120, 30), (60, 170, 90), (200, 60, 160), (130, 90, 200), (40, 170, 190),
+                  (190, 160, 30), (120, 120, 120))  # fmt: skip
+
+
+def _series(plant: str, labels: dict) -> str:
+    """A series per plant and per value of the categorical axes (e.g. ``ideal/anftsmc``)."""
+    parts = [plant] + [str(v) for v in labels.values() if isinstance(v, str)]
+    return "/".join(p.replace("/", "_").replace(" ", "_") for p in parts)
 
 
 def _num(v) -> float:

@@ -171,15 +171,19 @@ def test_sweep_recording_matches_results_table_and_resumes(sweep_file, tmp_path,
     assert f"wrote {rrd}" in capsys.readouterr().out
     reader, series, paths = _rrd_series(rrd)
     rows = table(out / "results.parquet")
-    for p in ("/sweep/initial/ideal", "/sweep/settling/ideal/runs", "/docs/sweep", "/sweep/metrics/settling_time/ideal",
-              "/sweep/metrics/energy/ideal"):  # fmt: skip
+    # one series per plant and controller (the categorical axis)
+    for p in ("/sweep/initial/ideal/anftsmc", "/sweep/initial/ideal/defoort2016", "/sweep/settling/ideal/defoort2016/runs",
+              "/sweep/settling/ideal/defoort2016/bound", "/docs/sweep", "/sweep/metrics/energy/ideal/anftsmc"):  # fmt: skip
         assert p in paths, p
     assert any(r["settling_time"] is not None for r in rows) and any(r["settling_time"] is None for r in rows)
-    energy = series["/sweep/metrics/energy/ideal"]
-    assert sorted(energy) == [r["index"] for r in rows] == list(range(8))
+    logged = {}
+    for name in ("anftsmc", "defoort2016"):
+        logged.update(series[f"/sweep/metrics/energy/ideal/{name}"])
+    assert sorted(logged) == [r["index"] for r in rows] == list(range(8))
     for r in rows:
-        assert energy[r["index"]] == pytest.approx(r["energy"], rel=1e-12)
-        st = series["/sweep/metrics/settling_time/ideal"].get(r["index"])
+        s = f"ideal/{r['controller.name']}"
+        assert series[f"/sweep/metrics/energy/{s}"][r["index"]] == pytest.approx(r["energy"], rel=1e-12)
+        st = series.get(f"/sweep/metrics/settling_time/{s}", {}).get(r["index"])
         assert (st is None) == (r["settling_time"] is None)
         if st is not None:
             assert st == pytest.approx(r["settling_time"], rel=1e-12)
