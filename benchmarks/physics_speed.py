@@ -10,7 +10,8 @@ Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
   (the issue's reference) measured in the same block: ``mujoco.batch.Batch.step`` alone, one
   process per CPU each running raw ``mj_step`` at the same time (what the cores give together),
   and the batched closed loop (``MujocoPlantBatch``, controller vectorised over the members,
-  metrics streamed) in both thread layouts of ``runner.run_mujoco_batch_metrics``;
+  metrics streamed) in both thread layouts of ``runner.run_mujoco_batch_metrics``; and with a
+  compiled model per member (``Batch.set_models``) against one shared model;
 - where the rest goes: a cProfile of one closed-loop run (top functions by own time).
 
 Writes benchmarks/results/physics_speed.json and the section of docs/benchmarks.md.
@@ -114,6 +115,32 @@ def batch_closed_loop(nsim, nthread, split):
     out = runner.run_mujoco_batch_metrics(scn, ics, plant=plant)
     wall = time.perf_counter() - t0
     return wall, nsim * scn.n_steps, all(r["failure"] is None for r in out)
+
+
+def per_member_models(nsim, nthread, reps=2):
+    """The batched closed loop with a compiled model per member (friction and payload drawn per
+    member, ``Batch.set_models``) against the same members on one shared model, interleaved;
+    returns (shared best, per-member best, per-member build time) [s]."""
+    import numpy as np
+
+    rng = np.random.default_rng(6)
+    ics = [(1.0 + 0.5 * rng.uniform(), 0.5 * rng.uniform(-1, 1), 0.2 * rng.uniform(-1, 1)) for _ in range(nsim)]
+    f = ROOT / "scenarios" / "physics_low_friction.yaml"
+    base = scenario.load(f, ["plant=mujoco", "duration=1.0", "mujoco.friction=1.0", "mujoco.payload_mass=5.0"])
+    members = [scenario.load(f, ["plant=mujoco", "duration=1.0", f"mujoco.friction={rng.uniform(0.4, 1.0)}",
+                                 f"mujoco.payload_mass={rng.uniform(1.0, 20.0)}"]) for _ in range(nsim)]  # fmt: skip
+    shared, own, build = [], [], []
+    for _ in range(reps):
+        for out, mem in ((shared, None), (own, members)):
+            t0 = time.perf_counter()
+            plant = runner.make_mujoco_plant_batch(base, ics, nthread, members=mem)
+            if mem is not None:
+                build.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            runner.run_mujoco_batch_metrics(base, ics, plant=plant, members=mem)
+            out.append(time.perf_counter() - t0)
+            del plant
+    return min(shared), min(own), min(build)
 
 
 def _raw_rate(_=None):
@@ -232,6 +259,12 @@ def main():
         list(pool.map(_raw_rate, range(threads)))  # warm the workers
         for nsim in (256, 1024, 2048):
             rows.extend(batched_block(nsim, threads, max(2, reps - 2), pool))
+        ref = threads * next(r[5] for r in reversed(rows) if "this block's reference" in r[0])
+        w_shared, w_own, w_build = per_member_models(1024, threads)
+        for label, w in (("one shared model (friction 1, payload 5 kg)", w_shared),
+                         (f"a model per member (friction, payload drawn; build {w_build:.1f} s excluded)", w_own)):  # fmt: skip
+            rows.append([f"batched closed loop, nsim 1024, {label}", "-", 1024 * 1000, w, None, 1024 * 1000 / w,
+                         1024 * 1000 / w / ref])  # fmt: skip
     prof_rows, prof_total = profile_top([])
     wall = time.perf_counter() - t_start
     headers = [

@@ -226,3 +226,14 @@ def test_disturbance_and_model_axes_are_batched_and_equal_single_runs(tmp_path):
         if row["plant"] == "mujoco":
             assert row["rms_slip_lateral"] == pytest.approx(single.metrics["rms_slip_lateral"], rel=1e-6)
         assert row["final.x"] == pytest.approx(single.trajectory.final["x"], rel=1e-6, abs=1e-9)
+
+
+def test_spread_gives_every_worker_a_task_and_keeps_members(sweep_file):
+    sw = sweep.load(sweep_file)
+    tasks = sweep.plan(sw, list(sw.runs))
+    for workers in (1, 2, 5, 8, 20):
+        out = sweep.spread(tasks, workers)
+        assert len(out) >= min(workers, len(sw.runs))
+        assert sorted(r.index for t in out for r in t) == sorted(r.index for t in tasks for r in t)
+        for t in out:  # a split batch stays one controller's runs
+            assert len({r.scenario["controller"]["name"] for r in t}) == 1
