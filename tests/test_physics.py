@@ -290,3 +290,22 @@ def test_batched_physics_with_noise_and_odometry_equals_single_runs(feedback):
                 assert got == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
     # the feedback really differed from the pose (noise or odometry drift reached the controller)
     assert any(abs(r["final"]["z0"] - r["final"]["x"]) > 1e-6 for r in batch)
+
+
+def test_batched_friction_axis_uses_one_model_and_equals_single_runs():
+    # members differing only in friction: one shared model with a per-simulation geom_friction
+    # (Batch.expand), no model copies; each member equals its single run
+    f = ROOT / "scenarios" / "physics_low_friction.yaml"
+    members = [scenario.load(f, ["plant=mujoco", "duration=1.5", f"mujoco.friction={mu}"]) for mu in (1.0, 0.3, 0.6)]
+    ics = [(1.0, 0.5, 0.0)] * 3
+    plants = runner.make_mujoco_plant_batch(members[0], ics, 1, members=members)
+    (plant,) = plants
+    assert plant.sim.models is None and plant.sim.expanded("geom_friction") is not None
+    batch = runner.run_mujoco_batch_metrics(members[0], ics, plant=plants, members=members)
+    for one, res in zip(members, batch):
+        single = runner.run(one)[0]
+        for k in ("x", "y", "theta"):
+            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), k
+        for k in ("peak_slip_lateral", "rms_slip_lateral", "peak_slip_long", "energy"):
+            assert res["metrics"][k] == pytest.approx(single.metrics[k], rel=1e-6, abs=1e-9), k
+    assert len({round(r["metrics"]["peak_slip_long"], 9) for r in batch}) == 3  # the friction took effect

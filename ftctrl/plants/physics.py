@@ -537,6 +537,15 @@ class MujocoPlantBatch:
         for c in cfgs[1:]:
             if _without_per_member(c) != shared:
                 raise ValueError(f"batch members differ in mujoco: keys other than {', '.join(PER_MEMBER_KEYS)}")
+        # members that differ only in wheel friction share one model and get their friction as a
+        # per-simulation field (Batch.expand: no model copies); others get a model each
+        import dataclasses
+
+        friction = None
+        if len(set(cfgs)) > 1 and all(c.friction is not None for c in cfgs) and \
+                len({dataclasses.replace(c, friction=None) for c in cfgs}) == 1:  # fmt: skip
+            friction = np.array([c.friction for c in cfgs])
+            cfgs = [cfgs[0]] * B
         protos: dict = {}  # one plant (compiled model) per distinct config
         for c, dist in zip(cfgs, dists):
             if c not in protos:
@@ -585,6 +594,9 @@ class MujocoPlantBatch:
         self.sim = mujoco.batch.Batch(p.model, B, nthread=nthread, persistent=nthread != 1)
         if len(protos) > 1:
             self.sim.set_models([q.model for q in each])
+        if friction is not None:  # the geoms build_model sets: every geom of the two wheel bodies
+            gids = np.flatnonzero(np.isin(p.model.geom_bodyid, [p.geo.body_l, p.geo.body_r]))
+            self.sim.expand("geom_friction")[:, gids, 0] = friction[:, None]
         self.qpos, self.qvel, self.ctrl = self.sim.bind("qpos"), self.sim.bind("qvel"), self.sim.bind("ctrl")
         self.xfrc, self.sens, self.time = self.sim.bind("xfrc_applied"), self.sim.bind("sensordata"), self.sim.bind("time")
         self.act = self.sim.bind("act") if p.model.na else None
