@@ -96,7 +96,11 @@ def _disturbances(scn: Scenario, members):
     specs = [m.disturbance for m in members]
     if all(sp == specs[0] for sp in specs):
         return specs[0].build()
-    return [sp.build() for sp in specs]
+    built: dict = {}  # equal specs share one built disturbance (and so one sampled wrench)
+    for sp in specs:
+        if sp not in built:
+            built[sp] = sp.build()
+    return [built[sp] for sp in specs]
 
 
 def _bounds(dist, d0, d1) -> tuple[float, float]:
