@@ -222,7 +222,9 @@ class MujocoPlant(Plant):
     Args:
         cfg: the ``mujoco:`` settings; initial: (x, y, theta) of the axle midpoint / chassis
         origin; disturbance: D0, D1 (applied through ``cfg.disturbance_mapping``); dt: control
-        interval [s]; n_steps; theta_margin, state_limit: failure thresholds as for the ideal plant.
+        interval [s]; n_steps; theta_margin, state_limit: failure thresholds as for the ideal plant;
+        model: a compiled model to use instead of building one; settle: reset (settle and place)
+        now (False for :class:`MujocoPlantBatch`'s per-config prototypes, never stepped).
     """
 
     name = "mujoco"
@@ -237,6 +239,7 @@ class MujocoPlant(Plant):
         theta_margin: float = 1e-3,
         state_limit: float = 1e6,
         model: mujoco.MjModel | None = None,
+        settle: bool = True,
     ):
         self.cfg = cfg
         self.model = model if model is not None else build_model(cfg)
@@ -264,7 +267,8 @@ class MujocoPlant(Plant):
         self._ctrl = d.ctrl
         self._xrow = d.xfrc_applied[self.chassis]
         self._wrench = self._disturbance_wrench(disturbance)
-        self.reset()
+        if settle:  # False only for a batch's prototypes, which are never stepped themselves
+            self.reset()
 
     # --- disturbance -------------------------------------------------------------------------
     def _disturbance_wrench(self, disturbance: Disturbance):
@@ -549,7 +553,7 @@ class MujocoPlantBatch:
         protos: dict = {}  # one plant (compiled model) per distinct config
         for c, dist in zip(cfgs, dists):
             if c not in protos:
-                protos[c] = MujocoPlant(c, (0.0, 0.0, 0.0), dist, dt, n_steps, theta_margin, state_limit)
+                protos[c] = MujocoPlant(c, (0.0, 0.0, 0.0), dist, dt, n_steps, theta_margin, state_limit, settle=False)
         self.proto = p = protos[cfgs[0]]
         sig = layout(p.model)
         if any(layout(q.model) != sig or q.n_sub != p.n_sub for q in protos.values()):
