@@ -152,7 +152,8 @@ def batched_block(nsim, threads, reps, pool):
     """Raw single-thread ``mj_step``, ``threads`` processes running raw ``mj_step`` at the same
     time (what this machine's cores give together), raw ``Batch`` and both batched closed loops,
     interleaved rep by rep (this machine's speed drifts by tens of percent within a minute),
-    best of each; every ratio is against the raw single-thread best of the same block."""
+    best of each; ratios against this block's raw best (main() then rescales every batched row
+    to the run's fastest raw rate)."""
     t = {"raw": [], "batch": [], "split": [], "one": []}
     conc = []
     ok = {"split": True, "one": True}
@@ -169,7 +170,7 @@ def batched_block(nsim, threads, reps, pool):
             ok[key] &= good
     raw_rate = N / min(t["raw"])
     ref = threads * raw_rate
-    rows = [["raw mj_step, one call per step (this block's reference)", "-", N, min(t["raw"]), statistics.median(t["raw"]),
+    rows = [["raw mj_step, one call per step (this block)", "-", N, min(t["raw"]), statistics.median(t["raw"]),
              raw_rate, 1.0]]  # fmt: skip
     rows.append([f"{threads} processes, raw mj_step each, at the same time (the cores' ceiling)", "-", threads * N, None, None,
                  max(conc), max(conc) / ref])  # fmt: skip
@@ -192,7 +193,8 @@ def target_line(rows) -> str:
     raw_b = [r for r in rows if r[0].startswith("raw mujoco.batch.Batch.step")]
     best = max(split, key=lambda r: r[6])
     verdict = "met" if best[6] >= 0.8 else "not met"
-    return (f"Target: batched physics >= 0.8 x (threads x raw single-thread mj_step). Best batched closed loop: "
+    return (f"Target: batched physics >= 0.8 x (threads x raw single-thread mj_step), the reference being the fastest raw "
+            f"single-thread rate measured anywhere in this run (conservative). Best batched closed loop: "
             f"{best[6]:.3f} ({best[0].split(':')[0].replace('batched closed loop, ', '')}): **{verdict}** in this run "
             f"(all sizes, split layout: {', '.join(f'{r[6]:.3f}' for r in split)}). "
             f"For scale, in the same blocks: raw `Batch.step` alone {', '.join(f'{r[6]:.3f}' for r in raw_b)}, and "
@@ -259,12 +261,18 @@ def main():
         list(pool.map(_raw_rate, range(threads)))  # warm the workers
         for nsim in (256, 1024, 2048):
             rows.extend(batched_block(nsim, threads, max(2, reps - 2), pool))
-        ref = threads * next(r[5] for r in reversed(rows) if "this block's reference" in r[0])
         w_shared, w_own, w_build = per_member_models(1024, threads)
         for label, w in (("one shared model (friction 1, payload 5 kg)", w_shared),
                          (f"a model per member (friction, payload drawn; build {w_build:.1f} s excluded)", w_own)):  # fmt: skip
-            rows.append([f"batched closed loop, nsim 1024, {label}", "-", 1024 * 1000, w, None, 1024 * 1000 / w,
-                         1024 * 1000 / w / ref])  # fmt: skip
+            rows.append([f"batched closed loop, nsim 1024, {label}", "-", 1024 * 1000, w, None, 1024 * 1000 / w, None])
+    # one reference for every batched row, the conservative one: the fastest raw single-thread
+    # mj_step rate measured anywhere in this run (a block whose raw rep ran slow would inflate
+    # its ratios)
+    first = next(i for i, r in enumerate(rows) if "(this block)" in r[0])
+    raw_ref = max(r[5] for r in rows if r[0].startswith("raw mj_step, one call per step"))
+    for i, r in enumerate(rows):
+        single = i < first or "(this block)" in r[0]
+        r[6] = r[5] / (raw_ref if single else threads * raw_ref)
     prof_rows, prof_total = profile_top([])
     wall = time.perf_counter() - t_start
     headers = [
@@ -274,7 +282,7 @@ def main():
         "best [s]",
         "median [s]",
         "physics steps/s (best)",
-        "speed / raw per-call (best; batched rows: / threads x raw)",
+        "speed / fastest raw per-call of the run (batched rows: / threads x that)",
     ]
     print(text_table(headers, rows))
     print()
