@@ -192,3 +192,34 @@ def test_streaming_batch_metrics_equal_single_run_metrics(name):
                 assert got == pytest.approx(v, rel=1e-9, abs=1e-12), (ic, k)
         for k, v in s.final.items():
             assert res["final"][k] == pytest.approx(v, rel=1e-12, abs=1e-12), (ic, k)
+
+
+def test_streaming_metrics_with_a_member_failing_mid_block():
+    # members alive on a whole block take the unmasked path, the one failing inside a block the
+    # masked one, the dead ones are skipped: all three against the full-log reference
+    from ftctrl import metrics
+    from ftctrl.loop import simulate_batch_metrics
+
+    c = controllers.get("anftsmc")()
+    ics = [(11.0, 0.0, 0.0), (0.5, 0.5, 0.1), (-11.5, 0.3, 0.2), (2.0, -1.0, -0.3)]
+    n, dt, lim = 6000, 1e-3, 12.0  # z0 grows at A0 before T1: the first member crosses 12 m mid-run
+    dist = PRESETS["case2"]
+
+    def plant():
+        return IdealPlantBatch("chained", list(zip(*ics)), dist, dt, n, state_limit=lim)
+
+    names = ("t", "z0", "z1", "z2", "u0", "u1", *c.signal_names, *c.memory_names)
+    acc = metrics.BatchMetrics(len(ics), names, dt, n, 0.01, 0.01, c, dist.bounds())
+    out = simulate_batch_metrics(c, plant(), n, acc, block_rows=333)
+    full = simulate_batch(c, plant(), n)
+    fail_rows = [s.n_rows for s in full if not s.ok]
+    assert fail_rows and all(r % 333 not in (0, 332) and 333 < r < n for r in fail_rows)  # inside a later block
+    for res, s in zip(out, full):
+        ref = metrics.compute(s, 0.01, 0.01, c, dist.bounds())
+        assert (res["failure"] is None) == s.ok
+        for k, v in ref.items():
+            got = res["metrics"][k]
+            if v is None or isinstance(v, bool):
+                assert got == v, k
+            else:
+                assert got == pytest.approx(v, rel=1e-9, abs=1e-12), k
