@@ -230,8 +230,7 @@ class BatchMetrics:
         zero = np.zeros(B)
         self.sums = {k: zero.copy() for k in ("a", "a2", "ta", "e0", "e1", "tv0", "tv1")}
         self.peak0, self.peak1 = zero.copy(), zero.copy()
-        self.prev_u = {"tv0": zero.copy(), "tv1": zero.copy()}
-        self.prev_alive = np.zeros(B, dtype=bool)  # alive on the previous block's last row
+        self.prev_u = None
         self.rows = np.zeros(B, dtype=np.int64)
         self.memory_names = tuple(controller.memory_names) if controller is not None else ()
         self.last_row = np.full((4 + len(self.memory_names), B), np.nan)
@@ -240,28 +239,10 @@ class BatchMetrics:
         self.z_T1 = np.full((3, B), np.nan)
 
     def update(self, k0: int, block: np.ndarray, alive: np.ndarray) -> None:
-        """Rows k0 .. k0 + len(block) - 1; ``alive`` (rows, batch) marks rows that exist.
-
-        Members alive on every row of the block take the unmasked path, members that failed
-        within it the masked one, and members gone for the whole block are skipped (once many
-        members have failed, masking all of them would cost every block a dozen extra passes)."""
-        if alive.all():
-            self._update(k0, block, None, slice(None))
-            return
-        col_full, col_any = alive.all(axis=0), alive.any(axis=0)
-        full_ix = np.flatnonzero(col_full)
-        part_ix = np.flatnonzero(col_any & ~col_full)
-        if full_ix.size:
-            self._update(k0, block[:, :, full_ix], None, full_ix)
-        if part_ix.size:
-            self._update(k0, block[:, :, part_ix], alive[:, part_ix], part_ix)
-
-    def _update(self, k0: int, block: np.ndarray, alive, ix) -> None:
-        """:meth:`update` for the members ``ix`` (an index array, or ``slice(None)`` for all);
-        ``block`` holds just those members; ``alive`` None: alive on every row."""
+        """Rows k0 .. k0 + len(block) - 1; ``alive`` (rows, batch) marks rows that exist."""
         c = self.col
         n = block.shape[0]
-        full = alive is None
+        full = bool(alive.all())  # the common block: every member alive on every row, no masking
         z0, z1, z2 = block[:, c["z0"]], block[:, c["z1"]], block[:, c["z2"]]
         if self.has_pose:  # the true pose, where the controller sees something else (noise, odometry)
             px, py, th = block[:, c["x"]], block[:, c["y"]], block[:, c["theta"]]
@@ -272,69 +253,69 @@ class BatchMetrics:
         # so its last out-of-tolerance row is the latest of the three (taken in result())
         for key, v in (("x", ax), ("y", ay), ("theta", ath)):
             out = ~(v <= self.tol)
-            lo = self.last_out[key]
-            lo[ix] = np.maximum(lo[ix], _last_true(out if full else alive & out, k0))
+            self.last_out[key] = np.maximum(self.last_out[key], _last_true(out if full else alive & out, k0))
         if self.has_sigma:
             s = block[:, c["sigma"]]
             fin = np.isfinite(s)
-            self.sig_last_def[ix] = np.maximum(self.sig_last_def[ix], _last_true(fin if full else alive & fin, k0))
-            rows = (k0 + np.arange(n))[:, None]
-            outside = ~(np.abs(s) <= self.sig_tol) & (rows <= self.sig_last_def[ix][None, :])
-            self.sig_last_out[ix] = np.maximum(self.sig_last_out[ix], _last_true(outside if full else alive & outside, k0))
+            self.sig_last_def = np.maximum(self.sig_last_def, _last_true(fin if full else alive & fin, k0))
+            idx = (k0 + np.arange(n))[:, None]
+            outside = ~(np.abs(s) <= self.sig_tol) & (idx <= self.sig_last_def[None, :])
+            self.sig_last_out = np.maximum(self.sig_last_out, _last_true(outside if full else alive & outside, k0))
         t = block[:, c["t"]]
         u0, u1 = block[:, c["u0"]], block[:, c["u1"]]
         sm = self.sums
         a = ax + ay + ath
         if full:
-            sm["a"][ix] += a.sum(axis=0)
-            sm["a2"][ix] += np.einsum("ij,ij->j", px, px) + np.einsum("ij,ij->j", py, py) + np.einsum("ij,ij->j", th, th)
-            sm["ta"][ix] += np.einsum("ij,ij->j", t, a)
-            sm["e0"][ix] += np.einsum("ij,ij->j", u0, u0)
-            sm["e1"][ix] += np.einsum("ij,ij->j", u1, u1)
-            self.peak0[ix] = np.maximum(self.peak0[ix], np.maximum(u0.max(axis=0), -u0.min(axis=0)))
-            self.peak1[ix] = np.maximum(self.peak1[ix], np.maximum(u1.max(axis=0), -u1.min(axis=0)))
+            sm["a"] += a.sum(axis=0)
+            sm["a2"] += np.einsum("ij,ij->j", px, px) + np.einsum("ij,ij->j", py, py) + np.einsum("ij,ij->j", th, th)
+            sm["ta"] += np.einsum("ij,ij->j", t, a)
+            sm["e0"] += np.einsum("ij,ij->j", u0, u0)
+            sm["e1"] += np.einsum("ij,ij->j", u1, u1)
+            self.peak0 = np.maximum(self.peak0, np.maximum(u0.max(axis=0), -u0.min(axis=0)))
+            self.peak1 = np.maximum(self.peak1, np.maximum(u1.max(axis=0), -u1.min(axis=0)))
             for key, u in (("tv0", u0), ("tv1", u1)):
-                sm[key][ix] += np.abs(np.diff(u, axis=0)).sum(axis=0)
+                sm[key] += np.abs(np.diff(u, axis=0)).sum(axis=0)
         else:
             a = np.where(alive, a, 0.0)
-            sm["a"][ix] += a.sum(axis=0)
-            sm["a2"][ix] += np.where(alive, px * px + py * py + th * th, 0.0).sum(axis=0)
-            sm["ta"][ix] += (t * a).sum(axis=0)
-            sm["e0"][ix] += np.where(alive, u0 * u0, 0.0).sum(axis=0)
-            sm["e1"][ix] += np.where(alive, u1 * u1, 0.0).sum(axis=0)
-            self.peak0[ix] = np.maximum(self.peak0[ix], np.where(alive, np.abs(u0), 0.0).max(axis=0))
-            self.peak1[ix] = np.maximum(self.peak1[ix], np.where(alive, np.abs(u1), 0.0).max(axis=0))
+            sm["a"] += a.sum(axis=0)
+            sm["a2"] += np.where(alive, px * px + py * py + th * th, 0.0).sum(axis=0)
+            sm["ta"] += (t * a).sum(axis=0)
+            sm["e0"] += np.where(alive, u0 * u0, 0.0).sum(axis=0)
+            sm["e1"] += np.where(alive, u1 * u1, 0.0).sum(axis=0)
+            self.peak0 = np.maximum(self.peak0, np.where(alive, np.abs(u0), 0.0).max(axis=0))
+            self.peak1 = np.maximum(self.peak1, np.where(alive, np.abs(u1), 0.0).max(axis=0))
             both = alive[1:] & alive[:-1]
             for key, u in (("tv0", u0), ("tv1", u1)):
-                sm[key][ix] += np.where(both, np.abs(u[1:] - u[:-1]), 0.0).sum(axis=0)
-        alive0 = True if full else alive[0]
-        for key, u in (("tv0", u0), ("tv1", u1)):  # across the block boundary
-            sm[key][ix] += np.where(self.prev_alive[ix] & alive0, np.abs(u[0] - self.prev_u[key][ix]), 0.0)
-            self.prev_u[key][ix] = u[-1]
-        self.prev_alive[ix] = True if full else alive[-1]
-        self.rows[ix] += n if full else alive.sum(axis=0)
+                sm[key] += np.where(both, np.abs(u[1:] - u[:-1]), 0.0).sum(axis=0)
+        if self.prev_u is not None:  # across the block boundary
+            for key, u in (("tv0", u0), ("tv1", u1)):
+                sm[key] += np.where(self.prev_alive & alive[0], np.abs(u[0] - self.prev_u[key]), 0.0)
+        self.prev_u = {"tv0": u0[-1].copy(), "tv1": u1[-1].copy()}
+        self.prev_alive = alive[-1].copy()
+        self.rows += n if full else alive.sum(axis=0)
         # last logged row of every member still in this block: its state is the last good one
         mem_cols = [c[m] for m in self.memory_names]
         if full:
             last_row = block[-1]
-            for i, mc in enumerate([c["t"], c["z0"], c["z1"], c["z2"], *mem_cols]):
-                self.last_row[i, ix] = last_row[mc]
+            self.last_row[0] = last_row[c["t"]]
+            self.last_row[1], self.last_row[2], self.last_row[3] = last_row[c["z0"]], last_row[c["z1"]], last_row[c["z2"]]
+            for i, mc in enumerate(mem_cols):
+                self.last_row[4 + i] = last_row[mc]
         else:
             last = _last_true(alive, k0)
             hit = last >= 0
             if hit.any():
                 r = (last - k0)[hit]
                 cols = np.flatnonzero(hit)
-                dest = np.asarray(ix)[cols]
-                self.last_row[0, dest] = block[r, c["t"], cols]
-                self.last_row[1, dest] = z0[r, cols]
-                self.last_row[2, dest] = z1[r, cols]
-                self.last_row[3, dest] = z2[r, cols]
+                self.last_row[0, hit] = block[r, c["t"], cols]
+                self.last_row[1, hit] = z0[r, cols]
+                self.last_row[2, hit] = z1[r, cols]
+                self.last_row[3, hit] = z2[r, cols]
                 for i, mc in enumerate(mem_cols):
-                    self.last_row[4 + i, dest] = block[r, mc, cols]
+                    self.last_row[4 + i, hit] = block[r, mc, cols]
         if self.k_T1 is not None and k0 <= self.k_T1 < k0 + n:
             r = self.k_T1 - k0
-            self.z_T1[:, ix] = np.where(True if full else alive[r], np.stack([z0[r], z1[r], z2[r]]), np.nan)
+            self.z_T1 = np.where(alive[r], np.stack([z0[r], z1[r], z2[r]]), np.nan)
 
     def last_state(self, b: int):
         """``(z, memory, t)`` at the last logged row of member ``b`` (for a failed member)."""
