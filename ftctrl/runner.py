@@ -175,25 +175,21 @@ def run_mujoco_batch_metrics(
     plants = plant if plant is not None else make_mujoco_plant_batch(scn, initials, nthread, split, members)
     if not isinstance(plants, list):
         plants = [plants]
-    dists = _disturbances(scn, members) if members else None
-    bounds = [d.bounds() for d in dists] if isinstance(dists, list) else None
-    starts = np.cumsum([0] + [q.batch for q in plants])
-    jobs = [(q, bounds[starts[i] : starts[i + 1]] if bounds else None) for i, q in enumerate(plants)]
-    if len(jobs) == 1:
-        return _run_mujoco_group(scn, *jobs[0], block_rows)
+    if len(plants) == 1:
+        return _run_mujoco_group(scn, plants[0], block_rows)
     from concurrent.futures import ThreadPoolExecutor
 
-    with ThreadPoolExecutor(max_workers=len(jobs), thread_name_prefix="ftctrl-physics") as pool:
-        parts = list(pool.map(lambda job: _run_mujoco_group(scn, *job, block_rows), jobs))
+    with ThreadPoolExecutor(max_workers=len(plants), thread_name_prefix="ftctrl-physics") as pool:
+        parts = list(pool.map(lambda q: _run_mujoco_group(scn, q, block_rows), plants))
     return [res for part in parts for res in part]
 
 
-def _run_mujoco_group(scn: Scenario, plant, bounds, block_rows: int) -> list[dict]:
+def _run_mujoco_group(scn: Scenario, plant, block_rows: int) -> list[dict]:
     controller = scn.controller.build()
     names = ("t", "z0", "z1", "z2", "u0", "u1", *controller.signal_names, *controller.memory_names, *plant.metric_columns)
     acc = metrics.BatchMetrics(
         plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance, scn.metrics.sigma_tolerance, controller,
-        bounds if bounds is not None else scn.disturbance.build().bounds(),
+        plant.d_bounds,
     )  # fmt: skip
     out = simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
     for i, res in enumerate(out):

@@ -27,6 +27,7 @@ makes the robot deviate by exactly ``v_d`` (``w_d``) while the wheels neither sl
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -216,6 +217,20 @@ class RobotGeometry:
         self.qadr_r = int(jr.qposadr[0])
 
 
+def sample_wrench(disturbance: Disturbance, dt: float, n_steps: int):
+    """``((D0, D1, dD0/dt, dD1/dt) at the hold midpoints, (D0, D1) at the hold starts)``, each an
+    array of shape (n_steps,): what the ``servo_inverse`` mapping needs per control step."""
+    k = np.arange(n_steps, dtype=float)
+    t_mid = (k + 0.5) * dt
+    d0, d1 = disturbance(t_mid)
+    h = 1e-6
+    d0p, d1p = disturbance(t_mid + h)
+    d0m, d1m = disturbance(np.maximum(t_mid - h, 0.0))
+    rate0 = (d0p - d0m) / (t_mid + h - np.maximum(t_mid - h, 0.0))
+    rate1 = (d1p - d1m) / (t_mid + h - np.maximum(t_mid - h, 0.0))
+    return (d0, d1, rate0, rate1), disturbance(k * dt)
+
+
 class MujocoPlant(Plant):
     """The physics plant. See the module docstring for what happens in a control step.
 
@@ -273,15 +288,7 @@ class MujocoPlant(Plant):
     # --- disturbance -------------------------------------------------------------------------
     def _disturbance_wrench(self, disturbance: Disturbance):
         """Per control step: D0, D1, their rates, and the raw forces, at the hold midpoints."""
-        k = np.arange(self.n_steps, dtype=float)
-        t_mid = (k + 0.5) * self.dt
-        d0, d1 = disturbance(t_mid)
-        h = 1e-6
-        d0p, d1p = disturbance(t_mid + h)
-        d0m, d1m = disturbance(np.maximum(t_mid - h, 0.0))
-        rate0 = (d0p - d0m) / (t_mid + h - np.maximum(t_mid - h, 0.0))
-        rate1 = (d1p - d1m) / (t_mid + h - np.maximum(t_mid - h, 0.0))
-        self.D_at = disturbance(k * self.dt)
+        wrench, self.D_at = sample_wrench(disturbance, self.dt, self.n_steps)
         m = self.model
         mass = float(m.body_subtreemass[self.chassis])
         R, L, kv = self.geo.radius, self.geo.track, self.geo.kv
@@ -290,11 +297,13 @@ class MujocoPlant(Plant):
         self.I_eff = _yaw_inertia(m, self.chassis) + 2.0 * I_w * (L / 2) ** 2 / R**2
         self.b_v = 2.0 * kv / R**2
         self.b_w = kv * L**2 / (2.0 * R**2)
+        d0, d1 = wrench[0], wrench[1]
         use_d = self.cfg.disturbance_mapping == "servo_inverse" and (np.any(d0) or np.any(d1))
         comps = ("fx", "fy", "fz", "tx", "ty", "tz")
+        t_mid = (np.arange(self.n_steps, dtype=float) + 0.5) * self.dt
         self._forces = [(f, tuple(_signal(getattr(f, c), t_mid) for c in comps)) for f in self.cfg.forces]
         self._use_d = bool(use_d)
-        return (d0, d1, rate0, rate1)
+        return wrench
 
     def _apply_wrench(self, k: int, theta: float):
         """Overwrite the chassis (and pushed bodies') ``xfrc_applied`` for control step k."""
@@ -503,8 +512,6 @@ def layout(model: mujoco.MjModel) -> tuple:
 
 def _without_per_member(cfg: MujocoSpec) -> MujocoSpec:
     """``cfg`` with the :data:`PER_MEMBER_KEYS` blanked (payload kept as present or not)."""
-    import dataclasses
-
     return dataclasses.replace(cfg, friction=None, servo_kv=None, torque_limit=None, wheel_speed_limit=None, impratio=None,
                                noise=SensorNoise(), payload_mass=1.0 if cfg.payload_mass > 0 else 0.0)  # fmt: skip
 
@@ -543,8 +550,6 @@ class MujocoPlantBatch:
                 raise ValueError(f"batch members differ in mujoco: keys other than {', '.join(PER_MEMBER_KEYS)}")
         # members that differ only in wheel friction share one model and get their friction as a
         # per-simulation field (Batch.expand: no model copies); others get a model each
-        import dataclasses
-
         friction = None
         if len(set(cfgs)) > 1 and all(c.friction is not None for c in cfgs) and \
                 len({dataclasses.replace(c, friction=None) for c in cfgs}) == 1:  # fmt: skip
@@ -573,18 +578,18 @@ class MujocoPlantBatch:
         # per-member disturbance wrench: (n_steps,) arrays when shared, (n_steps, batch) otherwise
         if all(d is dists[0] for d in dists):
             self._wrench, self._use_d, self.D_at = p._wrench, p._use_d, p.D_at
+            self.d_bounds = dists[0].bounds()
         else:
-            cache: dict = {}
-            parts = []
+            cache: dict = {}  # one sample per distinct disturbance object
             for d in dists:
-                key = id(d)
-                if key not in cache:
-                    cache[key] = (p._disturbance_wrench(d), p._use_d, p.D_at)
-                parts.append(cache[key])
-            self._wrench = tuple(np.stack([w[0][j] for w in parts], axis=1) for j in range(4))
-            self._use_d = any(w[1] for w in parts)
-            self.D_at = tuple(np.stack([w[2][j] for w in parts], axis=1) for j in range(2))
-            p._wrench, p._use_d, p.D_at = p._disturbance_wrench(dists[0]), p._use_d, p.D_at
+                if id(d) not in cache:
+                    cache[id(d)] = sample_wrench(d, dt, n_steps)
+            parts = [cache[id(d)] for d in dists]
+            self._wrench = tuple(np.stack([w[j] for w, _ in parts], axis=1) for j in range(4))
+            self.D_at = tuple(np.stack([a[j] for _, a in parts], axis=1) for j in range(2))
+            self._use_d = self.cfg.disturbance_mapping == "servo_inverse" and bool(np.any(self._wrench[0]) or
+                                                                                  np.any(self._wrench[1]))  # fmt: skip
+            self.d_bounds = [d.bounds() for d in dists]  # per member, for the metrics
         # feedback noise per member: each draws what a single run with its seed draws
         self.pos_std = np.array([c.noise.position_std for c in cfgs])
         self.head_std = np.array([c.noise.heading_std for c in cfgs])
