@@ -163,6 +163,20 @@ def open_sink(rec, kind: str, target, out_dir, bp, announce, fallback: str = "re
     return kind, target, path, url
 
 
+def close_sink(rec, kind: str, announce) -> None:
+    """Flush ``rec``; ``serve`` keeps serving until Ctrl-C (on a terminal); ``save`` closes the file."""
+    rec.flush()
+    if kind == "serve" and sys.stdin.isatty():
+        announce("rerun: serving until Ctrl-C")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    if kind == "save":
+        rec.disconnect()
+
+
 class RobotShape:
     """Dimensions used to draw the robot [m] (from the physics model when there is one)."""
 
@@ -329,16 +343,7 @@ class Recorder:
         if not self.enabled:
             return
         self.rec.log("docs/metrics", rr.TextDocument(metrics_markdown, media_type=rr.MediaType.MARKDOWN), static=True)
-        self.rec.flush()
-        if self.kind == "serve" and sys.stdin.isatty():
-            self.announce("rerun: serving until Ctrl-C")
-            try:
-                while True:
-                    time.sleep(1.0)
-            except KeyboardInterrupt:
-                pass
-        if self.kind == "save":
-            self.rec.disconnect()
+        close_sink(self.rec, self.kind, self.announce)
 
 
 def _yaml(data) -> str:
@@ -504,16 +509,7 @@ class SweepRecorder:
         for plant, c in self._counts.items():
             lines.append(f"| {plant} | {c['settled']} | {c['unsettled']} | {c['failed']} |")
         self.rec.log("docs/sweep", rr.TextDocument("\n".join(lines) + "\n", media_type=rr.MediaType.MARKDOWN), static=True)
-        self.rec.flush()
-        if self.kind == "serve" and sys.stdin.isatty():
-            self.announce("rerun: serving until Ctrl-C")
-            try:
-                while True:
-                    time.sleep(1.0)
-            except KeyboardInterrupt:
-                pass
-        if self.kind == "save":
-            self.rec.disconnect()
+        close_sink(self.rec, self.kind, self.announce)
 
 
 SERIES_PALETTE = ((70, 130, 220), (235, 120, 30), (60, 170, 90), (200, 60, 160), (130, 90, 200), (40, 170, 190),

@@ -199,6 +199,25 @@ def test_flipped_robot_is_detected():
     assert math.isfinite(tr.failure.t)
 
 
+POSE_AND_CHAINED = ("x", "y", "theta", "z0", "z1", "z2")
+
+
+def assert_batch_equals_singles(batch, members, ics, metric_keys=None, final_keys=POSE_AND_CHAINED):
+    """Each batched result against its member run alone from its initial pose: the outcome,
+    the final state (rel 1e-7) and the metrics (rel 1e-6; every metric when ``metric_keys`` is None)."""
+    for ic, one, res in zip(ics, members, batch):
+        single = runner.run(scenario.from_data({**one.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))}))[0]
+        assert (res["failure"] is None) == (single.status == "ok")
+        for k in final_keys:
+            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), (ic, k)
+        for k in metric_keys if metric_keys is not None else single.metrics:
+            v, got = single.metrics[k], res["metrics"][k]
+            if v is None or isinstance(v, bool):
+                assert got == v, (ic, k)
+            else:
+                assert got == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
+
+
 @pytest.mark.parametrize("split", [True, False])
 def test_batched_physics_equals_single_runs_member_by_member(split):
     # mujoco.batch.Batch members against MujocoPlant one by one, same controller (the smooth
@@ -210,18 +229,7 @@ def test_batched_physics_equals_single_runs_member_by_member(split):
     batch = runner.run_mujoco_batch_metrics(scn, ics, nthread=2, split=split)
     assert len(batch) == len(ics)
     assert runner.batchable_physics(scn)
-    for ic, res in zip(ics, batch):
-        one = scenario.from_data({**scn.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))})
-        single = runner.run(one)[0]
-        assert (res["failure"] is None) == (single.status == "ok")
-        for k in ("x", "y", "theta", "z0", "z1", "z2"):
-            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), (ic, k)
-        for k, v in single.metrics.items():
-            got = res["metrics"][k]
-            if v is None or isinstance(v, bool):
-                assert got == v, (ic, k)
-            else:
-                assert got == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
+    assert_batch_equals_singles(batch, [scn] * len(ics), ics)
 
 
 def test_batched_physics_per_member_models_and_disturbances_equal_single_runs():
@@ -241,14 +249,8 @@ def test_batched_physics_per_member_models_and_disturbances_equal_single_runs():
     assert [p.batch for p in plants] == [2, 1]
     assert plants[0].sim.models is not None  # one compiled model per member
     batch = runner.run_mujoco_batch_metrics(base, ics, plant=plants, members=members)
-    for ic, one, res in zip(ics, members, batch):
-        single = runner.run(scenario.from_data({**one.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))}))[0]
-        assert (res["failure"] is None) == (single.status == "ok")
-        for k in ("x", "y", "theta", "z0", "z1", "z2"):
-            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), (ic, k)
-        for k in ("peak_torque", "peak_slip_lateral", "rms_slip_lateral", "energy", "iae", "d1_bar", "fixed_time_bound"):
-            v = single.metrics[k]
-            assert res["metrics"][k] == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
+    assert_batch_equals_singles(batch, members, ics, metric_keys=("peak_torque", "peak_slip_lateral", "rms_slip_lateral",
+                                                                  "energy", "iae", "d1_bar", "fixed_time_bound"))  # fmt: skip
     # the members really differ (else the test would not test anything)
     assert len({round(r["metrics"]["rms_slip_lateral"], 9) for r in batch}) == 3
 
@@ -277,17 +279,7 @@ def test_batched_physics_with_noise_and_odometry_equals_single_runs(feedback):
     members = [scenario.load(f, [*common, *o]) for o in over]
     ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (1.5, 0.2, -0.1), (0.8, 0.8, 0.3)]
     batch = runner.run_mujoco_batch_metrics(members[0], ics, nthread=2, members=members)
-    for ic, one, res in zip(ics, members, batch):
-        single = runner.run(scenario.from_data({**one.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))}))[0]
-        assert (res["failure"] is None) == (single.status == "ok")
-        for k in ("x", "y", "theta", "z0", "z1", "z2"):
-            assert res["final"][k] == pytest.approx(single.trajectory.final[k], rel=1e-7, abs=1e-9), (ic, k)
-        for k, v in single.metrics.items():
-            got = res["metrics"][k]
-            if v is None or isinstance(v, bool):
-                assert got == v, (ic, k)
-            else:
-                assert got == pytest.approx(v, rel=1e-6, abs=1e-9), (ic, k)
+    assert_batch_equals_singles(batch, members, ics)
     # the feedback really differed from the pose (noise or odometry drift reached the controller)
     assert any(abs(r["final"]["z0"] - r["final"]["x"]) > 1e-6 for r in batch)
 

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-import rerun as rr
+from helpers import rrd_scalars
 
 from ftctrl import cli
 from ftctrl.recording import parse_mode, viewer_can_start
@@ -13,17 +13,8 @@ from ftctrl.recording import parse_mode, viewer_can_start
 
 def read_back(path):
     """{entity path: (times [s], values)} for scalar series, and the set of all entity paths."""
-    reader = rr.chunk.RrdReader(str(path))
-    series, paths = {}, set()
-    for ch in reader.stream():
-        paths.add(ch.entity_path)
-        rb = ch.to_record_batch()
-        if "Scalars:scalars" in rb.schema.names and "sim_time" in rb.schema.names:
-            t = rb.column("sim_time").cast("int64").to_numpy() * 1e-9
-            v = np.array([x[0] for x in rb.column("Scalars:scalars").to_pylist()])
-            old = series.get(ch.entity_path, (np.zeros(0), np.zeros(0)))
-            series[ch.entity_path] = (np.concatenate([old[0], t]), np.concatenate([old[1], v]))
-    return reader, series, paths
+    reader, series, paths = rrd_scalars(path, "sim_time")
+    return reader, {k: (idx * 1e-9, v) for k, (idx, v) in series.items()}, paths
 
 
 def test_saved_recording_has_paths_values_and_blueprint(tmp_path):

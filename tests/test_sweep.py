@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from helpers import rrd_scalars
 
 from ftctrl import cli, runner, scenario, sweep
 
@@ -144,18 +145,8 @@ def test_sweep_json_records_expansion(sweep_file, tmp_path):
 
 def _rrd_series(path):
     """{entity: {run index: value}} for the Scalars on the ``run`` timeline, and all entity paths."""
-    import rerun as rr
-
-    reader = rr.chunk.RrdReader(str(path))
-    series, paths = {}, set()
-    for ch in reader.stream():
-        paths.add(ch.entity_path)
-        rb = ch.to_record_batch()
-        if "Scalars:scalars" in rb.schema.names and "run" in rb.schema.names:
-            idx = rb.column("run").to_pylist()
-            vals = [x[0] for x in rb.column("Scalars:scalars").to_pylist()]
-            series.setdefault(ch.entity_path, {}).update(zip(idx, vals))
-    return reader, series, paths
+    reader, series, paths = rrd_scalars(path, "run")
+    return reader, {k: dict(zip(idx.tolist(), v.tolist())) for k, (idx, v) in series.items()}, paths
 
 
 def test_sweep_recording_matches_results_table_and_resumes(sweep_file, tmp_path, capsys):
