@@ -7,10 +7,10 @@ then installs what the docs show:
   ``docs/reproduction.json`` (``tests/test_docs_report.py`` rebuilds the text from the record and
   fails when the two differ, apart from the timestamp);
 - its figures as ``docs/figures/<run>/`` and ``docs/figures/report/`` (the paths REPORT.md uses);
-- README's findings ("What it finds") from ``docs/reproduction.json`` and
-  ``benchmarks/results/*.json`` (:mod:`ftctrl.report.findings`).
+- README's generated blocks ("What it finds", and the physics section's "Why, effect by effect")
+  from ``docs/reproduction.json`` and ``benchmarks/results/*.json`` (:mod:`ftctrl.report.findings`).
 
-Run: ``.venv/bin/python benchmarks/reproduction.py [--workers N]`` (about 3-4 min on 2 cores), or
+Run: ``.venv/bin/python benchmarks/reproduction.py [--workers N]`` (about 4-5 min on 2 cores), or
 ``--readme-only`` to regenerate only README's findings from the recorded files (seconds; after a
 benchmark script rewrote its results).
 """

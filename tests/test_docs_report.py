@@ -5,6 +5,8 @@ the recorded results give."""
 import re
 from pathlib import Path
 
+import pytest
+
 from ftctrl import cli, report
 from ftctrl.report import findings
 
@@ -71,7 +73,32 @@ def test_readme_findings_are_what_the_results_files_give():
     the paragraph is regenerated from them (`python benchmarks/reproduction.py --readme-only`)."""
     readme = (ROOT / "README.md").read_text()
     record = report.load_record(ROOT / "docs" / "reproduction.json")
-    expected = findings.block(record, findings.load_bench(ROOT / "benchmarks" / "results"))
-    assert findings.current(readme) == expected
+    bench = findings.load_bench(ROOT / "benchmarks" / "results")
+    for name in findings.BLOCKS:  # "What it finds", and the physics section's "Why, effect by effect"
+        assert findings.current(readme, name) == findings.block(record, bench, name), name
     # the sentences the tables used to contradict are gone
     assert "settles only from large initial states" not in readme and "(5.3-5.7 s)" not in readme
+
+
+def test_committed_robot_verdicts_agree_with_independent_runs():
+    """The report's robot runs (docs/reproduction.json, ``robot``) are what ``ftctrl run`` gives: the rung
+    ``disturbance_forces`` is the bundled physics scenario on the robot, the rung ``ideal_chained`` the
+    paper scenario on the chained form at the robot's control step."""
+    import math
+
+    from ftctrl import runner, scenario
+    from ftctrl.resources import bundled_scenarios
+
+    rob = report.load_record(ROOT / "docs" / "reproduction.json")["robot"]
+    assert [r["name"] for r in rob["rungs"]][-3:] == ["disturbance_forces", "odometry", "feedback_noise"]
+    x, y, th = 1.0, 1.0, math.atan(0.5)
+    ic = [f"initial.x={x!r}", f"initial.y={y!r}", f"initial.theta={th!r}"]
+    files = bundled_scenarios()
+    run = runner.run_on(scenario.load(files["physics_case1_anftsmc"], ic), "mujoco")
+    rec = rob["runs"]["disturbance_forces"]["1|anftsmc|diag r=1"]
+    assert rec["status"] == run.status == "failed"
+    assert rec["failure"]["t"] == pytest.approx(run.trajectory.failure.t)
+    run = runner.run_ideal(scenario.load(files["paper_case2_defoort"], ic + ["control_dt=1.0e-3"]))
+    rec = rob["runs"]["ideal_chained"]["2|defoort|diag r=1"]
+    assert rec["status"] == run.status == "ok"
+    assert rec["metrics"]["settling_time"] == pytest.approx(run.metrics["settling_time"], abs=1e-9)

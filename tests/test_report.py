@@ -8,6 +8,7 @@ import pytest
 
 from ftctrl import sweep
 from ftctrl.report import claims as C
+from ftctrl.report import robot as RB
 from ftctrl.report import sections
 from ftctrl.report import sensitivity as S
 from ftctrl.report.runs import Results
@@ -82,6 +83,67 @@ def test_robot_column_only_when_a_claim_has_a_robot_verdict():
     header = next(line for line in table.splitlines() if line.startswith("| #"))
     assert header.endswith("| on the robot |")
     assert "| fails from rung 3 |" in table and table.count("| - |") >= len(claims) - 1
+
+
+def test_a_claim_with_no_completed_run_does_not_hold_and_is_untestable():
+    # every run fails (the robot's last rungs): the "runs completed by both" rules have nothing to read
+    R = _results(lambda case, key, lab: _run(status="failed", z12=None, growth=None))
+    for f in (C.smooth_inputs, C.defoort_larger_inputs, C.defoort_not_smooth):
+        c = f(R)
+        assert c.total == 0 and c.holds == (False, False, False) and c.verdict.startswith("does not hold"), f.__name__
+    assert sections._cell(C.defoort_larger_inputs(R)) == "untestable"
+    # a run that fails before T1 counts against "the estimates converge" (its rule says so)
+    c = C.estimates_converge(_results(lambda case, key, lab: _run(status="failed", growth=None) if lab == "diag r=100"
+                                      else _run(settle=5.0)))
+    assert c.holds == (False, False, False) and (c.passed, c.total) == (9, 12)
+
+
+def _robot_record(make_by_rung) -> tuple[dict, list]:
+    """A robot record (``record["robot"]``) from ``make_by_rung[rung](case, key, label) -> run summary``."""
+    runs = {}
+    for name, make in make_by_rung.items():
+        runs[name] = {f"{case}|{key}|{lab}": make(case, key, lab) for case in (1, 2, 3)
+                      for key in ("anftsmc", "defoort", "anftsmc_bl") for lab in LABELS}
+    rec = {"base": RB.BASE, "quick": False, "rungs": [{"name": n, "plant": "x", "doc": ""} for n in make_by_rung],
+           "setup": {"control_dt": 1e-3, "duration": 12.0, "tolerance": 0.01, "T1": 4.0}, "runs": runs}
+    return rec, [[lab, [1.0, 1.0, 0.46]] for lab in LABELS]
+
+
+def test_robot_verdict_names_the_first_rung_where_a_claim_stops_holding():
+    ok = lambda case, key, lab: _run(settle=5.4 if key != "defoort" else 6.0, peak=2.0 if key == "defoort" else 1.0)  # noqa: E731
+    # rung b: case 3 loses claim 7 (Defoort no longer slower: it settles first); rung c: every run fails
+    def b(case, key, lab):
+        return _run(settle=5.0) if (case == 3 and key == "defoort") else ok(case, key, lab)
+
+    rec, ics = _robot_record({"a": ok, "b": b, "c": lambda case, key, lab: _run(status="failed", z12=None, growth=None)})
+    per_rung = RB.evaluate(rec, ics)
+    assert [r["name"] for r, _ in per_rung] == ["a", "b", "c"]
+    i7 = C.CLAIMS.index(C.defoort_slower)
+    assert per_rung[0][1][i7].holds == (True, True, True) and per_rung[1][1][i7].holds == (True, True, False)
+    assert RB.stops_at(per_rung, i7) == "stops holding at `b` (case 3)"
+    assert RB.zero_at(per_rung, i7) == "c"
+    i1 = C.CLAIMS.index(C.settling_about_5_4)
+    assert RB.stops_at(per_rung, i1) == "stops holding at `c` (cases 1, 2 and 3)"
+    verdicts = RB.robot_verdicts(rec, ics)
+    assert verdicts[i7] == ("does not hold on `c` (0 of 12 passed); stops holding at `b` (case 3); first rung where no "
+                            "run passes: `c`")
+    i8 = C.CLAIMS.index(C.defoort_larger_inputs)
+    assert verdicts[i8].startswith("cannot be tested on `c`: none of the runs its rule reads completes")
+    # the report's own runs (Tables M1-M3) come first when the record has them: no run repeated
+    main = {"quick": False, "setup": {"control_dt": 1e-4, "duration": 12.0, "tolerance": 0.01, "T1": 4.0}, "ics": ics,
+            "runs": {**rec["runs"]["c"], "1|anftsmc_tuned|diag r=1": _run(settle=5.0)}}
+    rows = RB.rung_results(rec, ics, main)
+    assert [r["name"] for r, _ in rows] == ["report_step", "a", "b", "c"]
+    assert [r["control_dt"] for r, _ in rows] == [1e-4, 1e-3, 1e-3, 1e-3]
+    assert RB.stops_at(RB.evaluate(rec, ics, main), i1) == ("does not hold on `report_step` but holds on `a` (cases 1, 2 "
+                                                           "and 3), `b` (cases 1, 2 and 3)")
+    # a claim that never held says so
+    never = lambda case, key, lab: _run(settle=None)  # noqa: E731
+    rec, ics = _robot_record({"a": never, "b": never})
+    assert RB.stops_at(RB.evaluate(rec, ics), i1) == "held on no rung (`a` included)"
+    rec, ics = _robot_record({"a": never, "b": ok})
+    assert RB.stops_at(RB.evaluate(rec, ics), i1) == "does not hold on `a` but holds on `b` (cases 1, 2 and 3)"
+    assert RB.rung_counts(RB.rung_results(rec, ics)[0][1]) == {"total": 24, "completed": 24, "settled": 0, "failures": {}}
 
 
 # --- the sensitivity study ---------------------------------------------------------------------------

@@ -1,7 +1,9 @@
-"""``ftctrl report paper``: the paper's claims (its Section 4) checked on the ideal model.
+"""``ftctrl report paper``: the paper's claims (its Section 4) checked on the ideal model and,
+rung by rung down the reality-gap ladder, on the MuJoCo robot.
 
 The report is built in sections: :mod:`~ftctrl.report.runs` runs the bundled scenarios from a
-family of initial conditions, :mod:`~ftctrl.report.sensitivity` runs the gain-sensitivity study
+family of initial conditions, :mod:`~ftctrl.report.robot` runs the same initial conditions on
+every rung of the default ladder, :mod:`~ftctrl.report.sensitivity` runs the gain-sensitivity study
 (one batched sweep), :mod:`~ftctrl.report.claims` holds one function per claim (statement,
 measured, verdict, rule), :mod:`~ftctrl.report.sections` one function per section of REPORT.md;
 :func:`write_paper_report` writes it into an output directory ftctrl owns.
@@ -97,14 +99,14 @@ def _study_figures(study: dict, out: Path) -> list[str]:
         return []
 
 
-def record_of(main: dict, study: dict, figures: dict, timing: dict, quick: bool) -> dict:
+def record_of(main: dict, study: dict, figures: dict, timing: dict, quick: bool, robot: dict | None = None) -> dict:
     """The report's record, JSON-clean (NaN and inf as null) and as JSON reads it back, so that the
     text built from it now equals the text built from ``report.json`` later."""
     from ..results import _clean, versions
 
     rec = {"ftctrl_report": RECORD_FORMAT, "command": "ftctrl report paper" + (" --quick" if quick else ""),
            "generated": f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC", "versions": versions(), "timing": timing,
-           "main": main, "sensitivity": study, "figures": figures}
+           "main": main, "robot": robot, "sensitivity": study, "figures": figures}
     return json.loads(json.dumps(_clean(rec)))
 
 
@@ -117,7 +119,7 @@ def write_paper_report(out: Path, quick: bool = False, od=None, overwrite: bool 
     per CPU; 1 with ``quick``). Progress on stderr unless ``quiet``."""
     from .. import outputs
     from ..progress import Progress
-    from . import sensitivity
+    from . import robot, sensitivity
 
     if workers is None:
         workers = 1 if quick else default_workers()
@@ -128,15 +130,19 @@ def write_paper_report(out: Path, quick: bool = False, od=None, overwrite: bool 
         t0 = time.perf_counter()
         with Progress("ftctrl report paper: runs", _work(quick), quiet=quiet) as bar:
             main, kept = collect(quick, bar, workers, keep=FIGURES)
+        t_main = time.perf_counter()
+        with Progress("ftctrl report paper: the robot's ladders", robot.work(quick), quiet=quiet) as bar:
+            robot_rec = robot.collect(quick, bar, workers)
         t1 = time.perf_counter()
         study = sensitivity.run(stage, quick, workers, quiet)
         t2 = time.perf_counter()
         figures = _run_figures(kept, stage)
         if "skipped" not in figures:
             figures["study"] = _study_figures(study, stage)
-        timing = {"main_s": t1 - t0, "sensitivity_s": t2 - t1, "total_s": time.perf_counter() - t0, "workers": workers,
+        timing = {"main_s": t_main - t0, "robot_s": t1 - t_main, "sensitivity_s": t2 - t1,
+                  "total_s": time.perf_counter() - t0, "workers": workers,
                   "cpus": default_workers()}
-        record = record_of(main, study, figures, timing, quick)
+        record = record_of(main, study, figures, timing, quick, robot_rec)
         (stage / RECORD).write_text(json.dumps(record, indent=1) + "\n")
         (stage / "REPORT.md").write_text(build_report(record))
         od.commit(stage, last="REPORT.md")

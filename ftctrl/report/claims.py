@@ -36,7 +36,8 @@ class Claim:
     tables: str = MEASUREMENTS  # where the measured numbers are shown
     passed: int | None = None  # runs that passed the rule's per-run test (the share beside the verdict) ...
     total: int | None = None  # ... out of these
-    robot: str | None = None  # the verdict on the MuJoCo robot (reality-gap ladder); None: not measured yet
+    holds: tuple[bool, ...] = ()  # whether the rule holds, per case (CASES order)
+    robot: str | None = None  # the verdict on the MuJoCo robot (reality-gap ladder, :mod:`.robot`); None: not measured
 
 
 def cases_text(cases: list[int]) -> str:
@@ -87,7 +88,7 @@ def settling_about_5_4(R: Results) -> Claim:
     return Claim("Convergence time is about 5.4 s (Figure 4).", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all)} (settled within {SETTLING_BAND:g} s of 5.4 s)",
                  f"holds in a case if every run settles and the median is within {SETTLING_BAND:g} s of 5.4 s",
-                 passed=n_pass, total=n_all)
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def settling_nearly_constant(R: Results) -> Claim:
@@ -101,7 +102,8 @@ def settling_nearly_constant(R: Results) -> Claim:
         n_all += len(s)
     return Claim("The convergence time is nearly constant as the initial value grows.", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all, 'diagonal runs')} (settled at all)",
-                 f"holds in a case if all diagonal runs settle within a spread of {SPREAD_MAX:g} s", passed=n_pass, total=n_all)
+                 f"holds in a case if all diagonal runs settle within a spread of {SPREAD_MAX:g} s",
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def below_preset_time(R: Results) -> Claim:
@@ -117,7 +119,7 @@ def below_preset_time(R: Results) -> Claim:
     return Claim("Convergence is considerably below the predetermined duration of 10 s, for any initial value.",
                  "; ".join(meas), f"{verdict(verdicts)}; {support(n_pass, n_all)} (settled before 10 s)",
                  "holds in a case if every run settles before 10 s. The bound the printed gains imply (measured column) "
-                 "is close to 10 s, and Polyakov's closed form exceeds it", passed=n_pass, total=n_all)
+                 "is close to 10 s, and Polyakov's closed form exceeds it", passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def z12_zero_by_T1(R: Results) -> Claim:
@@ -137,7 +139,7 @@ def z12_zero_by_T1(R: Results) -> Claim:
         n_all += len(z)
     return Claim(f"With T1 = {R.T1:g} s, Z1 and Z2 converge to zero before T1 (Theorem 3, part 1).", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all)}", f"holds in a case if every run has max(|Z1|, |Z2|) <= "
-                 f"{tol:g} at T1", passed=n_pass, total=n_all)
+                 f"{tol:g} at T1", passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def smooth_inputs(R: Results) -> Claim:
@@ -153,14 +155,14 @@ def smooth_inputs(R: Results) -> Claim:
             f"{fmt(run.metrics['tv_u0'])}/s), the `boundary_layer` variant {bl.u1_sign_changes_per_s:.0f} times/s, "
             f"TV(u1) {fmt(bl.metrics['tv_u1'])}/s"
         )
-        verdicts.append(all(x < 1.0 for x in rates))
+        verdicts.append(bool(rates) and all(x < 1.0 for x in rates))  # no completed run: not shown
         n_pass += sum(1 for x in rates if x < 1.0)
         n_all += len(rates)
     return Claim("The control inputs are smooth and have small magnitudes during the transients.", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all)}",
                  "holds in a case if u1 changes sign less than once per second after T1 in every completed run. (41) and the "
                  "c2 sign(Z0) term of (10) are discontinuous; sampled at control_dt they chatter at the sample rate",
-                 passed=n_pass, total=n_all)
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def estimates_converge(R: Results) -> Claim:
@@ -174,14 +176,15 @@ def estimates_converge(R: Results) -> Claim:
             f"case {case}: largest relative growth over [T1 - 0.5, T1] {fmt(max(g)) if g else '-'}; final "
             f"d_hat ({lab0}) = ({fmt(fin['d0_hat'])}, {fmt(fin['d1_hat'])}, {fmt(fin['d2_hat'])})"
         )
-        verdicts.append(bool(g) and max(g) < 0.05)
+        verdicts.append(len(g) == len(R.labels) and max(g) < 0.05)  # a run that fails before T1 counts against
         n_pass += sum(1 for x in g if x < 0.05)
         n_all += len(R.labels)
     return Claim("The adaptive estimates d0^, d1^, d2^ converge to constant values (Figures 6, 10, 13).", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all)}",
                  "holds in a case if every estimate grows by less than 5 % over the last 0.5 s of the sliding phase in "
                  "every run (a run that fails before T1 counts against it). After T1 the estimates are frozen by our "
-                 "reading (they are not used by (41)), so constancy after T1 is by construction", passed=n_pass, total=n_all)
+                 "reading (they are not used by (41)), so constancy after T1 is by construction",
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def defoort_slower(R: Results) -> Claim:
@@ -198,7 +201,7 @@ def defoort_slower(R: Results) -> Claim:
     return Claim("Defoort et al.'s convergence time is larger.", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all)}",
                  "holds in a case if ANFTSMC settles strictly earlier in every run (never = infinitely late)",
-                 passed=n_pass, total=n_all)
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def _completed_by_both(R: Results, case) -> list[str]:
@@ -217,18 +220,18 @@ def defoort_larger_inputs(R: Results) -> Claim:
         pa = [peak("anftsmc", lab) for lab in both]
         pd = [peak("defoort", lab) for lab in both]
         n = sum(1 for x, y in zip(pa, pd) if y > x)
-        med = float(np.median(np.array(pd) / np.array(pa)))
+        med = float(np.median(np.array(pd) / np.array(pa))) if pa else None  # none completed by both (the robot)
         medians.append(med)
         meas.append(f"case {case}: Defoort's peak input is larger in {n}/{len(pa)} runs completed by both "
                     f"(median ratio Defoort/ANFTSMC {fmt(med)})")
-        verdicts.append(n == len(pa))
+        verdicts.append(bool(pa) and n == len(pa))  # no run completed by both: not shown
         n_pass += n
         n_all += len(pa)
     return Claim("Defoort et al.'s control magnitude during transients is larger.", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all, 'runs completed by both')}, median peak-input ratio "
                  f"{_range(medians)}",
                  "holds in a case if max(peak|u0|, peak|u1|) of Defoort exceeds ANFTSMC's in every run completed by both",
-                 passed=n_pass, total=n_all)
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def defoort_not_smooth(R: Results) -> Claim:
@@ -243,19 +246,20 @@ def defoort_not_smooth(R: Results) -> Claim:
         ta = [tv("anftsmc", lab) for lab in both]
         td = [tv("defoort", lab) for lab in both]
         n = sum(1 for x, y in zip(ta, td) if y > x)
-        ratios.append(float(np.median(np.array(td) / np.array(ta))))
+        ratios.append(float(np.median(np.array(td) / np.array(ta))) if ta else None)
         meas.append(
             f"case {case}: Defoort's total variation of (u0, u1) is larger in {n}/{len(ta)} runs completed by both "
-            f"(median TV/s ANFTSMC {fmt(float(np.median(ta)))}, Defoort {fmt(float(np.median(td)))})"
+            f"(median TV/s ANFTSMC {fmt(float(np.median(ta)) if ta else None)}, "
+            f"Defoort {fmt(float(np.median(td)) if td else None)})"
         )
-        verdicts.append(n == len(ta))
+        verdicts.append(bool(ta) and n == len(ta))
         n_pass += n
         n_all += len(ta)
     return Claim("Defoort et al.'s control signals are not smooth (less smooth than ANFTSMC's).", "; ".join(meas),
                  f"{verdict(verdicts)}; {support(n_pass, n_all, 'runs completed by both')}, median TV ratio "
                  f"Defoort/ANFTSMC {_range(ratios)}",
                  "holds in a case if Defoort's TV(u0) + TV(u1) per second exceeds ANFTSMC's in every run completed by both",
-                 passed=n_pass, total=n_all)
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 def defoort_stabilises(R: Results) -> Claim:
@@ -278,7 +282,7 @@ def defoort_stabilises(R: Results) -> Claim:
                  "holds in a case if every run that completes settles (runs that end in the tan(theta) singularity are "
                  "counted apart). v_i > sup|D1| is sufficient for -v_i sign(eps2) to hold eps2 at 0 after T1, not "
                  "necessary: in case 2, |D1| = 0.3 |sin t| reaches v_i = 0.3 only at isolated instants, and the runs settle",
-                 passed=n_pass, total=n_all)
+                 passed=n_pass, total=n_all, holds=tuple(verdicts))
 
 
 # the claims table, in order
