@@ -12,7 +12,8 @@ then installs what the docs show:
 
 Run: ``.venv/bin/python benchmarks/reproduction.py [--workers N]`` (about 4-5 min on 2 cores), or
 ``--readme-only`` to regenerate only README's findings from the recorded files (seconds; after a
-benchmark script rewrote its results).
+benchmark script rewrote its results), or ``--text-only`` to rebuild docs/reproduction.md from
+docs/reproduction.json and README's findings (seconds; after a change to the report's wording, no run).
 """
 
 from __future__ import annotations
@@ -52,8 +53,14 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--workers", type=int, default=None, help="worker processes (default: one per CPU)")
     ap.add_argument("--readme-only", action="store_true", help="only regenerate README's findings from the recorded files")
+    ap.add_argument("--text-only", action="store_true",
+                    help="rebuild docs/reproduction.md from docs/reproduction.json (no run), then README's findings")
     args = ap.parse_args()
-    if not args.readme_only:
+    if args.text_only:
+        record = report.load_record(ROOT / "docs" / "reproduction.json")
+        (ROOT / "docs" / "reproduction.md").write_text(report.build_report(record))
+        print("wrote docs/reproduction.md from docs/reproduction.json")
+    elif not args.readme_only:
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "paper"
             report.write_paper_report(out, workers=args.workers)

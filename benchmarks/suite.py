@@ -3,11 +3,16 @@
 - ``compare`` (benchmarks/sweeps/compare.yaml): ANFTSMC, NFTSMC and Defoort with the paper's
   presets on cases (42)-(44), ideal (unicycle model) and MuJoCo, three initial conditions:
   settled fraction, settling time, energy, peak input, chattering, peak torque, slip, failures.
+- ``compare_baselines`` (benchmarks/sweeps/compare_baselines.yaml): the classical baselines
+  aicardi1995 (``robot`` preset) and astolfi1996 (``poles23``) on the same cases and initial
+  conditions, under the paper's reading of the disturbance (what ``compare`` runs) and as body-speed
+  errors on both plants: runs, completed, settled, failures, final distance and heading.
 - ``robustness`` (benchmarks/sweeps/robustness.yaml): 200 seeded draws of disturbance amplitude
   and phase, friction, payload and sensor noise on the MuJoCo robot (``physics`` preset):
   success rate, settling-time distribution, failures, and success rate by friction and payload.
 
-Writes benchmarks/results/{compare,robustness}.json, the compare and robustness sections of docs/benchmarks.md and
+Writes benchmarks/results/{compare,compare_baselines,robustness}.json, the compare, compare_baselines and
+robustness sections of docs/benchmarks.md and
 docs/figures/{compare,robustness}/ (ftctrl.plotting). Run: ``.venv/bin/python benchmarks/suite.py [--workers 2]``.
 
 ``--set KEY=VALUE`` (repeatable) adds dotted scenario keys to every run of both sweeps (e.g.
@@ -87,7 +92,7 @@ def run_sweep(name, workers, overrides=None):
     try:  # the sweep's figures through ftctrl.plotting (the defaults only)
         from ftctrl.plotting import PlottingUnavailable, plot_sweep
 
-        if not overrides:
+        if not overrides and name in ("compare", "robustness"):
             plot_sweep(tmp, ROOT / "docs" / "figures" / name)
     except (ImportError, PlottingUnavailable):
         pass
@@ -120,6 +125,34 @@ def compare(workers, overrides=None):
     headers = ["controller", "case", "plant", "runs", "settled", "failed", "median settle [s]", "median energy",
                "median peak |u|", "median TV(u0)+TV(u1) /s", "median peak torque [N m]",
                "median peak lat. slip [m/s]"]
+    reasons = Counter(r["failure"].split(":")[0] for r in rows if r["failure"])
+    return sw, headers, table, wall, reasons
+
+
+READINGS = {"servo_inverse": "(9); servo_inverse forces", "wheel_velocity_body": "body-speed errors"}
+
+
+def compare_baselines(workers, overrides=None):
+    """The baselines on the compare sweep's cases and initial conditions, under both disturbance readings."""
+    sw, rows, wall = run_sweep("compare_baselines", workers, overrides)
+    table = []
+    for ctrl in dict.fromkeys(r["controller.name"] for r in rows):
+        for case in ("case1", "case2", "case3"):
+            for mapping, reading in READINGS.items():
+                for plant in ("ideal", "mujoco"):
+                    sel = [r for r in rows if r["controller.name"] == ctrl and r["disturbance.preset"] == case
+                           and r["mujoco.disturbance_mapping"] == mapping and r["plant"] == plant]
+                    ok = [r for r in sel if r["status"] == "ok"]
+                    settled = [r["settling_time"] for r in ok if r["settling_time"] is not None]
+                    why = Counter(r["failure"].split(":")[0] for r in sel if r["failure"])
+                    table.append([
+                        f"{ctrl}/{sel[0]['controller.preset']}" if sel else ctrl, case, reading, plant, len(sel), len(ok),
+                        len(settled), _med(settled), _med([float(np.hypot(r["final.x"], r["final.y"])) for r in ok]),
+                        _med([abs(float(np.angle(np.exp(1j * r["final.theta"])))) for r in ok]),
+                        "; ".join(f"{k} ({v})" for k, v in sorted(why.items())) or "-",
+                    ])
+    headers = ["controller", "case", "disturbance", "plant", "runs", "completed", "settled", "median settle [s]",
+               "median final distance [m]", "median final abs(theta) [rad], wrapped", "failures"]
     reasons = Counter(r["failure"].split(":")[0] for r in rows if r["failure"])
     return sw, headers, table, wall, reasons
 
@@ -157,6 +190,9 @@ def main():
         sw, headers, table, wall, reasons = compare(args.workers, over)
         print(text_table(headers, table))
         print(f"failures: {dict(reasons)}; {len(sw.runs)} runs in {wall:.1f} s")
+        sw, headers, table, wall, reasons = compare_baselines(args.workers, over)
+        print(text_table(headers, table))
+        print(f"failures: {dict(reasons)}; {len(sw.runs)} runs in {wall:.1f} s")
         sw, summary, by, reasons, wall, rows = robustness(args.workers, over)
         print(text_table(["quantity", "value"], summary))
         print(text_table(["parameter", "range", "runs", "success rate"], by))
@@ -183,6 +219,27 @@ def main():
            "![compare](figures/compare/success_bars.png)", ""]
     write_section("compare", "\n".join(doc).replace("# ", "## ", 1))
 
+    sw, headers, table, wall, reasons = compare_baselines(args.workers)
+    print(text_table(headers, table))
+    print(f"failures: {dict(reasons)}; {len(sw.runs)} runs in {wall:.1f} s")
+    (res / "compare_baselines.json").write_text(json.dumps({
+        "command": cmd, "timestamp": stamp, "versions": versions(), "wall_s": wall, "failures": dict(reasons),
+        "rows": [dict(zip(headers, r)) for r in table]}, indent=2) + "\n")
+    doc = ["### The baselines in the comparison", "", "<!-- Generated by benchmarks/suite.py: do not edit by hand, rerun the "
+           "script. -->", "", f"Command: `{cmd}`; {len(sw.runs)} runs x 2 plants in {wall:.1f} s; {stamp}.", "",
+           "Sweep `benchmarks/sweeps/compare_baselines.yaml`: the classical baselines, `aicardi1995/robot` (polar "
+           "Lyapunov law in unicycle coordinates, inside the robot's wheel-speed envelope) and `astolfi1996/poles23` "
+           "(discontinuous chained-form law), on the same cases, initial conditions, horizon and plants as the table "
+           "above, under two readings of D0, D1: as printed in (9) with the `servo_inverse` chassis force and yaw torque "
+           "on the robot (what the table above runs; the unicycle reading v + D0 / cos(theta) is singular at "
+           "theta = pi/2, reported as 'disturbance singularity'), and as body-speed errors v + D0, omega + D1 on both "
+           "plants (`ideal.disturbance_reading: body`, `mujoco.disturbance_mapping: wheel_velocity_body`). Neither "
+           "law rejects a persistent disturbance, so 'settled' (within 0.01 of the origin to the end) is not expected; "
+           "the final distance and heading of the completed runs say how close each gets. Medians over the completed "
+           "runs of the three initial conditions.", "",
+           markdown_table(headers, table), "", f"Failure reasons: {dict(reasons)}.", ""]
+    write_section("compare_baselines", "\n".join(doc))
+
     sw, summary, by, reasons, wall, rows = robustness(args.workers)
     print(text_table(["quantity", "value"], summary))
     print(text_table(["parameter", "range", "runs", "success rate"], by))
@@ -204,7 +261,7 @@ def main():
     if fig:
         doc += ["![robustness](figures/robustness/settling_hist.png)", ""]
     write_section("robustness", "\n".join(doc).replace("# ", "## ", 1))
-    print("wrote benchmarks/results/{compare,robustness}.json and docs/benchmarks.md")
+    print("wrote benchmarks/results/{compare,compare_baselines,robustness}.json and docs/benchmarks.md")
 
 
 if __name__ == "__main__":

@@ -284,14 +284,16 @@ def keys_text(markdown: bool = False) -> str:
     rows[i : i + 1] = [
         ["controller", "mapping", "", "controller, preset, gain overrides"],
         ["controller.name", "a registered controller", "'anftsmc'", "one of " + ", ".join(controllers.names())],
-        ["controller.preset", "a preset of that controller", "'paper'", "'paper' holds the printed values"],
+        ["controller.preset", "a preset of that controller", "the controller's default",
+         "'paper' (the default of the paper's controllers) holds the printed values; the baselines have no 'paper' preset"],
         ["controller.gains", "mapping", "{}", "overrides of the preset's gains (tables below)"],
     ]
     out.append(table(["key", "type", "default", "doc"], rows))
     for name in controllers.names():
         ctrl = controllers.get(name)
         out.append("")
-        head = f"controller.gains for {name} (defaults = preset paper; presets: {', '.join(sorted(ctrl.presets))})"
+        head = (f"controller.gains for {name} (defaults = preset {ctrl.default_preset}; "
+                f"presets: {', '.join(sorted(ctrl.presets))})")
         out += [f"## {head}", ""] if markdown else [head]
         out.append(table(["gain", "type", "default", "doc"], [list(r) for r in describe(ctrl.Gains)]))
     out.append("")

@@ -321,7 +321,7 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/viewer_screenshots.py": Doc("not run", why="needs the rerun viewer and mesa-vulkan-drivers; "
                                                              "rewrites docs/figures/viewer/"),
     ".venv/bin/python benchmarks/progress_overhead.py [--quick]": _bench(),
-    ".venv/bin/python benchmarks/reproduction.py [--workers N] [--readme-only]": Doc(
+    ".venv/bin/python benchmarks/reproduction.py [--workers N] [--readme-only \\| --text-only]": Doc(
         "not run", why="regenerates the committed docs/reproduction.md, docs/reproduction.json, docs/figures/ and "
         "README's findings; run by hand (tests/test_docs_report.py checks what it wrote)"),
 }

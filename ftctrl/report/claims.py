@@ -112,7 +112,9 @@ def below_preset_time(R: Results) -> Claim:
         s = R.settle(case, "anftsmc")
         b = R.run(case, "anftsmc", R.labels[0]).metrics.get("fixed_time_bound")
         worst = None if any(x is None for x in s) else max(s)
-        meas.append(f"case {case}: worst {_settle_text(worst)} s; bound T1 + T_z0 = {fmt(b)} s")
+        never = sum(1 for x in s if x is None)
+        worst_text = f"{never} of {len(s)} runs never settle" if never else f"worst {_settle_text(worst)} s"
+        meas.append(f"case {case}: {worst_text}; bound T1 + T_z0 = {fmt(b)} s")
         verdicts.append(worst is not None and worst < PRESET_TIME)
         n_pass += sum(1 for x in s if x is not None and x < PRESET_TIME)
         n_all += len(s)
