@@ -1,12 +1,14 @@
-"""The classical baseline on the robot: aicardi1995 in the robustness Monte Carlo
+"""The classical baselines on the robot: aicardi1995 in the robustness Monte Carlo
 (benchmarks/sweeps/robustness_aicardi.yaml, 200 seeded draws of disturbance, friction, payload
 and feedback noise on the MuJoCo robot, D0 and D1 as body-speed errors of the wheels), and the
 ablations that say why it does or does not settle: the pure law (preset ``robot``) and the law
 with a goal zone (``robot_goal``), each with everything on, without feedback noise, and without
-the disturbance; and the same start on the ideal unicycle plant.
+the disturbance; and the same start on the ideal unicycle plant. The chained-form baseline
+astolfi1996 (``poles23``) runs the same draws, with everything on and with neither the noise nor
+the disturbance, and on the ideal unicycle plant.
 
 Writes benchmarks/results/baselines_robot.json and the ``baselines_robot`` section of
-docs/benchmarks.md. About 4 minutes on 2 cores.
+docs/benchmarks.md. About 6 minutes on 2 cores.
 
     .venv/bin/python benchmarks/baselines_robot.py [--workers 2] [--n 200]
 """
@@ -38,24 +40,29 @@ from ftctrl.tables import fmt, markdown_table  # noqa: E402
 SWEEP = ROOT / "benchmarks" / "sweeps" / "robustness_aicardi.yaml"
 NOISE = ("mujoco.noise.position_std", "mujoco.noise.heading_std")
 DIST = ("disturbance.D0.0.amplitude", "disturbance.D1.0.amplitude")
-VARIANTS = [  # label, preset, keys fixed at 0 (dropped from the draws), plant
-    ("robot, everything on", "robot", (), "mujoco"),
-    ("robot, no feedback noise", "robot", NOISE, "mujoco"),
-    ("robot, no disturbance", "robot", DIST, "mujoco"),
-    ("robot_goal, everything on", "robot_goal", (), "mujoco"),
-    ("robot_goal, no feedback noise", "robot_goal", NOISE, "mujoco"),
-    ("robot_goal, no disturbance", "robot_goal", DIST, "mujoco"),
-    ("robot_goal, no noise, no disturbance", "robot_goal", NOISE + DIST, "mujoco"),
-    ("robot, ideal unicycle plant (same draws, D0, D1 as body-speed errors)", "robot", (), "ideal"),
-    ("robot_goal, ideal unicycle plant (same draws)", "robot_goal", (), "ideal"),
+A, S = "aicardi1995", "astolfi1996"
+VARIANTS = [  # label, controller, preset, keys fixed at 0 (dropped from the draws), plant
+    ("aicardi1995/robot, everything on", A, "robot", (), "mujoco"),
+    ("aicardi1995/robot, no feedback noise", A, "robot", NOISE, "mujoco"),
+    ("aicardi1995/robot, no disturbance", A, "robot", DIST, "mujoco"),
+    ("aicardi1995/robot_goal, everything on", A, "robot_goal", (), "mujoco"),
+    ("aicardi1995/robot_goal, no feedback noise", A, "robot_goal", NOISE, "mujoco"),
+    ("aicardi1995/robot_goal, no disturbance", A, "robot_goal", DIST, "mujoco"),
+    ("aicardi1995/robot_goal, no noise, no disturbance", A, "robot_goal", NOISE + DIST, "mujoco"),
+    ("aicardi1995/robot, ideal unicycle plant (same draws, D0, D1 as body-speed errors)", A, "robot", (), "ideal"),
+    ("aicardi1995/robot_goal, ideal unicycle plant (same draws)", A, "robot_goal", (), "ideal"),
+    # the chained-form baseline on the same draws (no wheel-speed envelope: its inputs are saturated by the robot)
+    ("astolfi1996/poles23, everything on", S, "poles23", (), "mujoco"),
+    ("astolfi1996/poles23, no noise, no disturbance", S, "poles23", NOISE + DIST, "mujoco"),
+    ("astolfi1996/poles23, ideal unicycle plant (same draws)", S, "poles23", (), "ideal"),
 ]
 
 
-def variant_file(tmp: Path, i: int, preset: str, zero: tuple, plant: str, n: int) -> Path:
+def variant_file(tmp: Path, i: int, controller: str, preset: str, zero: tuple, plant: str, n: int) -> Path:
     d = yaml.safe_load(SWEEP.read_text())
     d["name"] = f"robustness_aicardi_{i}"
     d["base"] = str(SWEEP.parent / d["base"])
-    d["set"] = {**d["set"], "controller": {"name": "aicardi1995", "preset": preset}}
+    d["set"] = {**d["set"], "controller": {"name": controller, "preset": preset}}
     if plant == "ideal":
         d["set"].update({"plant": "ideal", "ideal.model": "unicycle", "ideal.disturbance_reading": "body"})
         for k in list(d["axes"][0]["random"]["keys"]):
@@ -93,14 +100,14 @@ def main() -> int:
         return write(rows, saved["wall_s"], args, saved["timestamp"])
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for i, (label, preset, zero, plant) in enumerate(VARIANTS):
-            sw = sweep.load(variant_file(tmp, i, preset, zero, plant, args.n))
+        for i, (label, controller, preset, zero, plant) in enumerate(VARIANTS):
+            sw = sweep.load(variant_file(tmp, i, controller, preset, zero, plant, args.n))
             out = tmp / f"o{i}"
             t1 = time.perf_counter()
             sweep.execute(sw, out, workers=args.workers, progress=_Quiet())
             res = pq.read_table(out / "results.parquet").to_pylist()
             settled = [r["settling_time"] for r in res if r["settling_time"] is not None]
-            th = np.abs([r["final.theta"] for r in res])
+            th = np.abs(np.angle(np.exp(1j * np.array([r["final.theta"] for r in res]))))  # wrapped to (-pi, pi]
             pos = np.array([max(abs(r["final.x"]), abs(r["final.y"])) for r in res])
             row = {"variant": label, "runs": len(res), "completed": sum(r["status"] == "ok" for r in res),
                    "settled": len(settled), "settled_share": len(settled) / len(res),
@@ -118,24 +125,26 @@ def main() -> int:
 
 def write(rows: list[dict], wall: float, args, stamp: str) -> int:
     table = markdown_table(
-        ["variant", "runs", "completed", "settled", "median settling [s]", "final abs theta median / p90 [rad]",
+        ["variant", "runs", "completed", "settled", "median settling [s]", "final abs theta (wrapped) median / p90 [rad]",
          "final position error median / p90 [m]"],
         [[r["variant"], r["runs"], r["completed"], r["settled"], fmt(r["median_settling_s"]),
           f"{r['final_heading_median']:.3g} / {r['final_heading_p90']:.3g}",
           f"{r['final_position_median']:.3g} / {r['final_position_p90']:.3g}"] for r in rows])
-    md = ["## The baseline on the robot: aicardi1995 in the robustness Monte Carlo", "",
+    md = ["## The baselines on the robot: the robustness Monte Carlo", "",
           "<!-- Generated by benchmarks/baselines_robot.py: do not edit by hand, rerun the script. -->", "",
           f"Command: `python benchmarks/baselines_robot.py --workers {args.workers} --n {args.n}`; "
           f"{stamp}, {wall:.0f} s. The draws of "
           "benchmarks/sweeps/robustness_aicardi.yaml (D0 amplitude 0-0.05 m/s and D1 0-0.08 rad/s as body-speed errors of "
           "the wheels, friction 0.3-1.0, payload 0-30 kg, feedback noise 0-5 mm / 0-5 mrad; 20 s from (1, 0.5, 0)); "
-          "settled = within 0.01 m and 0.01 rad to the end. 'no feedback noise' / 'no disturbance' fix those draws at 0.",
+          "settled = within 0.01 m and 0.01 rad to the end. 'no feedback noise' / 'no disturbance' fix those draws at 0. "
+          "The last rows run the chained-form baseline astolfi1996/poles23 on the same draws. Final headings are "
+          "taken modulo 2 pi.",
           "", table, ""]
     try:
         from ftctrl.plotting import PlottingUnavailable, plot_shares
 
         fig = plot_shares([r["variant"] for r in rows], [r["settled_share"] for r in rows],
-                          "aicardi1995 in the robustness Monte Carlo (200 draws): settled share", ROOT / "docs" / "figures" /
+                          "the baselines in the robustness Monte Carlo (200 draws): settled share", ROOT / "docs" / "figures" /
                           "baselines_robot" / "settled.png", target=0.95)
         md += [f"![settled share per variant](figures/baselines_robot/{fig.name})", ""]
     except (ImportError, PlottingUnavailable):

@@ -345,7 +345,7 @@ def plot_shares(labels: list[str], shares: list[float], title: str, path: Path, 
     plt = _plt()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(9, 0.45 * len(labels) + 1.4))
+    fig, ax = plt.subplots(figsize=(10, 0.45 * len(labels) + 1.4))
     y = np.arange(len(labels))[::-1]
     ax.barh(y, shares, color="#4682dc")
     for yi, s in zip(y, shares):
@@ -357,7 +357,7 @@ def plot_shares(labels: list[str], shares: list[float], title: str, path: Path, 
     ax.set_yticklabels(labels, fontsize=8)
     ax.set_xlim(0, 1.12)
     ax.set_xlabel("share of runs settled (within 0.01 m and 0.01 rad to the end)")
-    ax.set_title(title, fontsize=9)
+    fig.suptitle(title, fontsize=10)  # over the whole figure: long labels push the axes right
     ax.grid(axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

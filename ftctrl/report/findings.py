@@ -283,19 +283,23 @@ def physics(record: dict, bench: dict) -> list[str]:
         r = rows[variant]
         return f"{r['settled']} of {r['runs']}"
 
-    full, rg = rows["robot_goal, everything on"], rows["robot_goal, no noise, no disturbance"]
+    full, rg = rows["aicardi1995/robot_goal, everything on"], rows["aicardi1995/robot_goal, no noise, no disturbance"]
     out.append(
         "- A classical law passes the same plant: `aicardi1995/robot_goal` in the robustness Monte Carlo (friction "
         "0.3-1.0, payload 0-30 kg, disturbance scale and feedback noise drawn; "
-        "[docs/benchmarks.md](docs/benchmarks.md#the-baseline-on-the-robot-aicardi1995-in-the-robustness-monte-carlo), "
-        f"`benchmarks/results/baselines_robot.json`) settles in {br('robot_goal, no noise, no disturbance')} runs "
-        f"without disturbance and feedback noise, {br('robot_goal, no disturbance')} without the disturbance, "
-        f"{br('robot_goal, everything on')} with both (final position error median "
+        "[docs/benchmarks.md](docs/benchmarks.md#the-baselines-on-the-robot-the-robustness-monte-carlo), "
+        f"`benchmarks/results/baselines_robot.json`) settles in {br('aicardi1995/robot_goal, no noise, no disturbance')} runs "
+        f"without disturbance and feedback noise, {br('aicardi1995/robot_goal, no disturbance')} without the disturbance, "
+        f"{br('aicardi1995/robot_goal, everything on')} with both (final position error median "
         f"{1000 * full['final_position_median']:.1f} mm, heading {full['final_heading_median']:.2f} rad). On the ideal "
-        f"unicycle plant with the same draws it settles in {br('robot_goal, ideal unicycle plant (same draws)')} "
+        f"unicycle plant with the same draws it settles in {br('aicardi1995/robot_goal, ideal unicycle plant (same draws)')} "
         f"({full['settled']} on the robot): the shortfall with noise and disturbance is mostly the law's, not the robot's"
         + ("; every draw settles once both are off, so the plant is passable" if rg["settled"] == rg["runs"] else "")
-        + ". The 95 % target with everything on is " + ("met." if full["settled"] >= 0.95 * full["runs"] else "not met."))
+        + ". The 95 % target with everything on is " + ("met." if full["settled"] >= 0.95 * full["runs"] else "not met.")
+        + (f" The chained-form baseline `astolfi1996/poles23` on the same draws settles in "
+           f"{br('astolfi1996/poles23, everything on')} with everything on and "
+           f"{br('astolfi1996/poles23, no noise, no disturbance')} with neither (its inputs unbounded but for the robot's "
+           "wheel limits)." if "astolfi1996/poles23, everything on" in rows else ""))
     rob = record.get("robot")
     if rob:
         from .robot import evaluate
