@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _docs import write_section  # noqa: E402
 
-from ftctrl import cli  # noqa: E402
+from ftctrl import cli, runner  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
 from ftctrl.tables import fmt, markdown_table  # noqa: E402
 
@@ -37,7 +37,23 @@ CONTROLLERS = (("anftsmc/paper", []), ("aicardi1995/robot", ["--set", "controlle
                ("astolfi1996/poles23", ["--set", "controller={name: astolfi1996, preset: poles23}"]))
 
 
+_RUN_ON = runner.run_on
+RUNG_WALL: list[float] = []  # the wall time of each rung's run (ftctrl.gap runs each through runner.run_on)
+
+
+def _timed_run_on(*args, **kwargs):
+    t0 = time.perf_counter()
+    try:
+        return _RUN_ON(*args, **kwargs)
+    finally:
+        RUNG_WALL.append(time.perf_counter() - t0)
+
+
+runner.run_on = _timed_run_on  # timing only: the call and its result are unchanged
+
+
 def run(case: str, extra: list[str]) -> tuple[dict, float]:
+    RUNG_WALL.clear()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "g"
         t0 = time.perf_counter()
@@ -74,10 +90,15 @@ def main() -> int:
     for case in CASES:
         for label, extra in CONTROLLERS:
             doc, wall = run(case, extra)
-            results[f"{case}/{label}"] = {"summary": doc["summary"], "wall_s": wall,
+            ran = [r["name"] for r in doc["rungs"] if r["result"]["status"] != "skipped"]
+            rung_wall = dict(zip(ran, RUNG_WALL))
+            results[f"{case}/{label}"] = {"summary": doc["summary"], "wall_s": wall, "rung_wall_s": rung_wall,
                                           "rungs": [{"name": r["name"], **r["result"]} for r in doc["rungs"]]}
             how = "its own controller" if not extra else f"the controller set to {label}"
-            md += [f"### {case}, {label}", "", f"The default ladder on {case} with {how} ({wall:.1f} s).", "", table(doc),
+            mj = [rung_wall[n] for n, r in zip(ran, [r for r in doc["rungs"] if r["result"]["status"] != "skipped"])
+                  if r["plant"] == "mujoco"]
+            md += [f"### {case}, {label}", "", f"The default ladder on {case} with {how} ({wall:.1f} s; the rungs' runs "
+                   f"{sum(rung_wall.values()):.2f} s, of which the MuJoCo rungs {sum(mj):.2f} s).", "", table(doc),
                    "", f"Summary: {doc['summary']['line']}", ""]
             print(f"{case} {label}: {wall:.1f} s; {doc['summary']['line']}")
     wall = time.perf_counter() - t_start
