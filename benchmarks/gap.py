@@ -80,6 +80,43 @@ def table(doc: dict) -> str:
     return markdown_table(hdr, rows)
 
 
+def batching(case: str = "physics_case2_anftsmc", repeats: int = 3) -> dict:
+    """Would batching pay? The ladder's rungs that can share one ``mujoco.batch`` (same plant and batch
+    key: the MuJoCo rungs whose differences are per-member keys) run one by one, as ``ftctrl gap`` runs
+    them, against one batch of them with a full log (what the ladder needs) and with metrics only;
+    interleaved, best of ``repeats``."""
+    from ftctrl import gap, plants, scenario
+    from ftctrl.loop import simulate_batch
+
+    base = scenario.load(ROOT / "scenarios" / f"{case}.yaml")
+    rungs = [rr for rr in gap.resolve(base.to_dict(), *gap.load_ladder(None)) if not rr.skipped]
+    entry = plants.get("mujoco")
+    by_key: dict = {}
+    for rr in rungs:
+        if rr.rung.plant == "mujoco" and entry.batchable(rr.scenario):
+            by_key.setdefault(json.dumps(entry.batch_key(rr.scenario.to_dict()), sort_keys=True, default=str), []).append(rr)
+    group = max(by_key.values(), key=len)
+    scn, members = group[0].scenario, [rr.scenario for rr in group]
+    ic = [(scn.initial.x, scn.initial.y, scn.initial.theta)] * len(group)
+    times: dict = {"serial": [], "batch_full_log": [], "batch_metrics": []}
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for m in members:
+            _RUN_ON(m, "mujoco")
+        t1 = time.perf_counter()
+        g = runner.make_batch(scn, "mujoco", ic, members=members, nthread=1, split=False, full_log=True)
+        simulate_batch(scn.controller.build(), g[0], scn.n_steps)
+        t2 = time.perf_counter()
+        runner.run_batch_metrics(scn, "mujoco", ic, members=members, nthread=1, split=False)
+        t3 = time.perf_counter()
+        times["serial"].append(t1 - t0)
+        times["batch_full_log"].append(t2 - t1)
+        times["batch_metrics"].append(t3 - t2)
+    best = {k: min(v) for k, v in times.items()}
+    return {"case": case, "rungs": [rr.rung.name for rr in group], "best_s": best, "all_s": times,
+            "ratio_full_log": best["batch_full_log"] / best["serial"], "ratio_metrics": best["batch_metrics"] / best["serial"]}
+
+
 def main() -> int:
     t_start = time.perf_counter()
     results = {}
@@ -101,6 +138,19 @@ def main() -> int:
                    f"{sum(rung_wall.values()):.2f} s, of which the MuJoCo rungs {sum(mj):.2f} s).", "", table(doc),
                    "", f"Summary: {doc['summary']['line']}", ""]
             print(f"{case} {label}: {wall:.1f} s; {doc['summary']['line']}")
+    bat = batching()
+    b = bat["best_s"]
+    md += ["### Would batching the rungs pay?", "",
+           f"Of the rungs of `{bat['case']}`, {len(bat['rungs'])} share one batch key "
+           f"({', '.join(f'`{n}`' for n in bat['rungs'])}: "
+           "the MuJoCo rungs whose differences are per-member keys); every other rung differs in plant, model or mapping. "
+           f"Run one by one as `ftctrl gap` runs them they take {b['serial']:.2f} s; as one `mujoco.batch` of "
+           f"{len(bat['rungs'])} members with the full time series the ladder needs {b['batch_full_log']:.2f} s "
+           f"({bat['ratio_full_log']:.1f}x), with metrics only {b['batch_metrics']:.2f} s ({bat['ratio_metrics']:.1f}x) "
+           "(one thread each, interleaved, best of 3). A batch this small costs more per control step than it saves, so "
+           "the ladder runs its rungs one by one; the report's robot section, with 81 runs per rung, runs batched.", ""]
+    print(f"batching {bat['rungs']}: serial {b['serial']:.2f} s, batch full log {b['batch_full_log']:.2f} s, "
+          f"metrics {b['batch_metrics']:.2f} s")
     wall = time.perf_counter() - t_start
     md.insert(6, f"Run at {datetime.now(timezone.utc).isoformat(timespec='seconds')}, {wall:.0f} s in all. "
               "Columns: the rung's outcome and settling time (tolerance 0.01); the maximum position deviation from the "
@@ -110,7 +160,7 @@ def main() -> int:
               "carries (mu N, mu N L / 2; servo_inverse rungs only).")
     md.insert(7, "")
     write_section("gap", "\n".join(md))
-    out = {"results": results, "wall_s": wall, "versions": versions(), "command": "python benchmarks/gap.py",
+    out = {"results": results, "batching": bat, "wall_s": wall, "versions": versions(), "command": "python benchmarks/gap.py",
            "timestamp": datetime.now(timezone.utc).isoformat(timespec="seconds")}
     (ROOT / "benchmarks" / "results" / "gap.json").write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote benchmarks/results/gap.json and docs/benchmarks.md ({wall:.0f} s)")

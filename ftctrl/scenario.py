@@ -73,7 +73,9 @@ class ControllerSpec:
         ctrl = controllers.get(name)
         preset = data.get("preset", ctrl.default_preset)
         if preset not in ctrl.presets:
-            raise ConfigError(f"{key}.preset", f"a preset of {name}: " + ", ".join(sorted(ctrl.presets)), preset)
+            hint = (f" (a new {key}.name keeps the {key}.preset already given; set both, e.g. "
+                    f"{key}={{name: {name}, preset: {ctrl.default_preset}}})") if "preset" in data else ""
+            raise ConfigError(f"{key}.preset", f"a preset of {name}: " + ", ".join(sorted(ctrl.presets)) + hint, preset)
         gains_data = data.get("gains") or {}
         if not isinstance(gains_data, dict):
             raise ConfigError(f"{key}.gains", "a mapping of gain names to numbers", gains_data)

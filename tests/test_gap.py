@@ -125,3 +125,15 @@ def test_a_rungs_overrides_reach_the_compiled_model(tmp_path):
     params = gap.robot_parameters(base_scn := scenario.load(path, SHORT))
     assert lag.lag_v == params["servo_lag_v"] and lag.wheel_speed_limit == params["wheel_speed_limit"] == 20.0
     assert base_scn.ideal.actuator.active is False
+
+
+def test_changing_only_the_controller_name_says_to_set_the_preset_too(tmp_path, capsys):
+    # the bundled physics scenarios name preset 'paper', which the baselines do not have
+    out = tmp_path / "g"
+    code = cli.main(["gap", "physics_case1_anftsmc", "--set", "controller.name=aicardi1995", "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and not out.exists()
+    assert len(err.splitlines()) == 1 and "controller.preset" in err and "got 'paper'" in err
+    assert "controller={name: aicardi1995, preset: robotarium}" in err
+    code = cli.main(["validate", "physics_case1_anftsmc", "--set", "controller={name: aicardi1995, preset: robotarium}"])
+    assert code == 0

@@ -301,3 +301,46 @@ def test_batched_friction_axis_uses_one_model_and_equals_single_runs():
         for k in ("peak_slip_lateral", "rms_slip_lateral", "peak_slip_long", "energy"):
             assert res["metrics"][k] == pytest.approx(single.metrics[k], rel=1e-6, abs=1e-9), k
     assert len({round(r["metrics"]["peak_slip_long"], 9) for r in batch}) == 3  # the friction took effect
+
+
+@pytest.mark.parametrize("over", [
+    # the gap ladder's MuJoCo rungs that share a batch key: limits and friction per member, no disturbance
+    [{"mujoco.disturbance_mapping": "none", "mujoco.wheel_speed_limit": 1.0e4, "mujoco.torque_limit": 1.0e4,
+      "mujoco.friction": 3.0}, {"mujoco.disturbance_mapping": "none", "mujoco.torque_limit": 1.0e4, "mujoco.friction": 3.0},
+     {"mujoco.disturbance_mapping": "none"}],
+    # servo_inverse forces with per-member friction, and odometry feedback (the pose logged once)
+    [{"mujoco.friction": 0.8}, {"mujoco.friction": 1.0}],
+    [{"mujoco.feedback": "odometry", "mujoco.friction": 0.8}, {"mujoco.feedback": "odometry", "mujoco.friction": 1.0}],
+])
+def test_a_full_batch_log_equals_each_members_single_run_column_by_column(over):
+    from ftctrl.loop import simulate_batch
+
+    base = scenario.load(ROOT / "scenarios" / "physics_case2_anftsmc.yaml", ["plant=mujoco", "duration=1.5"])
+    members = [scenario.from_data(_with(base.to_dict(), o)) for o in over]
+    ic = (base.initial.x, base.initial.y, base.initial.theta)
+    groups = runner.make_batch(base, "mujoco", [ic] * len(members), members=members, nthread=1, split=False, full_log=True)
+    batch = simulate_batch(base.controller.build(), groups[0], base.n_steps)
+    for one, got in zip(members, batch):
+        want = runner.run_on(one, "mujoco").trajectory
+        assert set(got.columns) == set(want.columns)
+        assert (got.failure is None) == (want.failure is None) and got.n_rows == want.n_rows
+        for k, v in want.columns.items():
+            np.testing.assert_allclose(got.columns[k], v, rtol=1e-7, atol=1e-7, err_msg=k)  # as the batched metrics
+        for k, v in want.final.items():
+            assert got.final[k] == pytest.approx(v, rel=1e-7, abs=1e-9), k
+
+
+def test_a_batch_without_the_full_log_refuses_to_give_a_time_series():
+    from ftctrl.loop import simulate_batch
+
+    scn = scenario.load(ROOT / "scenarios" / "physics_case2_anftsmc.yaml", ["plant=mujoco", "duration=0.01"])
+    groups = runner.make_batch(scn, "mujoco", [(1.0, 1.0, 0.4)], nthread=1, split=False)
+    with pytest.raises(ValueError, match="full_log"):
+        simulate_batch(scn.controller.build(), groups[0], scn.n_steps)
+
+
+def _with(data, over):
+    data = json.loads(json.dumps(data))
+    for k, v in over.items():
+        scenario.set_dotted(data, k, v, "test")
+    return data

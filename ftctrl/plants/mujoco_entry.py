@@ -45,14 +45,16 @@ def build(scn, coordinates: str = "chained"):
     return plant
 
 
-def build_batch(scn, initials, dists, members=None, coordinates: str = "chained", nthread: int = 0, split: bool = True):
+def build_batch(scn, initials, dists, members=None, coordinates: str = "chained", nthread: int = 0, split: bool = True,
+                full_log: bool = False):
     """The batched MuJoCo plant: one single-threaded ``MujocoPlantBatch`` per thread (``split``),
     each with a contiguous share of the members, or one with ``nthread`` C threads.
 
     ``mujoco.batch`` releases the GIL while it steps, so one group's controller (Python, numpy)
     runs while the other groups' physics steps; one ``Batch`` with C threads instead leaves every
     core idle while the controller runs. ``members``: one scenario per pose, which may differ in
-    their disturbance and in :data:`PER_MEMBER_KEYS` (each member then on its own model).
+    their disturbance and in :data:`PER_MEMBER_KEYS` (each member then on its own model). ``full_log``:
+    every column of a single run's time series per row (for ``loop.simulate_batch``).
     """
     from .mujoco.batch import MujocoPlantBatch
 
@@ -68,7 +70,8 @@ def build_batch(scn, initials, dists, members=None, coordinates: str = "chained"
         same_cfg = all(c == cf[0] for c in cf)
         same_d = all(d is ds[0] for d in ds)
         p = MujocoPlantBatch(cf[0] if same_cfg else cf, (xs, ys, ths), ds[0] if same_d else ds, scn.control_dt,
-                             scn.n_steps, scn.failure.theta_margin, scn.failure.state_limit, threads, inputs=coordinates)
+                             scn.n_steps, scn.failure.theta_margin, scn.failure.state_limit, threads, inputs=coordinates,
+                             full_log=full_log)
         return p
 
     if not split:

@@ -28,7 +28,7 @@ from .maths import (
     warning_reason,
 )
 from .plant import MujocoPlant
-from .sensors import GZ, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY, sensor_index
+from .sensors import GZ, POS_L, POS_R, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY, sensor_index
 from .wrench import Traction, nominal_demand, sample_wrench, servo_inverse, traction_of
 
 
@@ -59,8 +59,12 @@ class MujocoPlantBatch:
     # per-row columns the plant produces in a step, for the metrics (ftctrl.metrics.Physics)
     step_columns = ("torque_l", "torque_r", "saturated", "slip_lateral", "slip_long_l", "slip_long_r")
 
+    # the rest of MujocoPlant.COLUMNS, logged per row with ``full_log`` (for loop.simulate_batch)
+    FULL_COLUMNS = ("x", "y", "theta", "v", "omega", "wheel_vel_l", "wheel_vel_r", "v_cmd", "omega_cmd", "wheel_cmd_l",
+                    "wheel_cmd_r", "wheel_pos_l", "wheel_pos_r", "D0", "D1")
+
     def __init__(self, cfg, initial, disturbance, dt, n_steps, theta_margin=1e-3, state_limit=1e6, nthread=0,
-                 inputs: str = "chained"):
+                 inputs: str = "chained", full_log: bool = False):
         if inputs not in ("chained", "unicycle"):
             raise ValueError(f"unknown input coordinates {inputs!r}")
         self.input_coordinates = self.state_coordinates = inputs
@@ -159,6 +163,10 @@ class MujocoPlantBatch:
         self._seed_of = np.array([seeds.index(c.noise.seed) for c in cfgs])
         # the controller sees something other than the true pose: the loop also logs the pose
         self.metric_columns = ("x", "y", "theta") if (self._noisy or self.cfg.feedback == "odometry") else ()
+        # full_log: every column of MujocoPlant's time series, per row, so that loop.simulate_batch gives each
+        # member the trajectory a single run gives (the pose only once where metric_columns logs it)
+        self._full = tuple(c for c in self.FULL_COLUMNS if c not in self.metric_columns) if full_log else ()
+        self.step_columns = (*self.step_columns, *self._full)
         # one thread: step in the calling thread (no worker to hand off to; see runner's threaded split)
         self.sim = mujoco.batch.Batch(p.model, B, nthread=nthread, persistent=nthread != 1)
         if len(protos) > 1:
@@ -270,6 +278,8 @@ class MujocoPlantBatch:
             self._step_values += traction_ratios(fx, fy, tau, *self.traction)
         if self._dw is not None:
             self._step_values += (np.asarray(limited, dtype=float),)
+        if self._full:  # the row at t_k as MujocoPlant logs it: the pose before the step, the sensors, the commands
+            self._step_values += self._full_values(k, v_cmd, om_cmd, wl_c, wr_c)
         failed_now = np.zeros(self.batch, dtype=bool)
         error = False
         try:
@@ -329,6 +339,22 @@ class MujocoPlantBatch:
         s = self.sens[:, self._sens_cols].T  # (12, batch)
         lat, long_l, long_r = slips(s[VX], s[VY], s[GZ], s[VEL_L], s[VEL_R], self.radius, self.track)
         self._step_values = (s[TORQUE_L].copy(), s[TORQUE_R].copy(), np.asarray(sat, dtype=float), lat.copy(), long_l, long_r)
+
+    def _full_values(self, k, v_cmd, om_cmd, wl_c, wr_c) -> tuple:
+        s = self.sens[:, self._sens_cols].T
+        B = self.batch
+        d0, d1 = (np.broadcast_to(d[k], (B,)) for d in self.D_at)
+        x, y, th = self._pose
+        vals = {"x": x, "y": y, "theta": th, "v": s[VX], "omega": s[GZ], "wheel_vel_l": s[VEL_L], "wheel_vel_r": s[VEL_R],
+                "v_cmd": v_cmd, "omega_cmd": om_cmd, "wheel_cmd_l": wl_c, "wheel_cmd_r": wr_c, "wheel_pos_l": s[POS_L],
+                "wheel_pos_r": s[POS_R], "D0": d0, "D1": d1}
+        return tuple(np.broadcast_to(vals[c], (B,)).copy() for c in self._full)
+
+    def columns(self, states, start: int, stop: int, member: int) -> dict:
+        """Per-step columns of member ``member`` beyond the logged ones: none (``full_log`` logs them all)."""
+        if not self._full:
+            raise ValueError("MujocoPlantBatch keeps a full time series only with full_log=True")
+        return {}
 
     def step_values(self) -> tuple:
         """The :attr:`step_columns` of the row the last :meth:`step` ran (the loop logs them)."""
