@@ -148,7 +148,8 @@ def main() -> int:
            f"{len(bat['rungs'])} members with the full time series the ladder needs {b['batch_full_log']:.2f} s "
            f"({bat['ratio_full_log']:.1f}x), with metrics only {b['batch_metrics']:.2f} s ({bat['ratio_metrics']:.1f}x) "
            "(one thread each, interleaved, best of 3). A batch this small costs more per control step than it saves, so "
-           "the ladder runs its rungs one by one; the report's robot section, with 81 runs per rung, runs batched.", ""]
+           "the ladder runs its rungs one by one (and so does the report's robot section, its 81 ladders in parallel worker "
+           "processes).", ""]
     print(f"batching {bat['rungs']}: serial {b['serial']:.2f} s, batch full log {b['batch_full_log']:.2f} s, "
           f"metrics {b['batch_metrics']:.2f} s")
     wall = time.perf_counter() - t_start
