@@ -1,7 +1,7 @@
 """The calibration baselines on the ideal plants: settling over five decades of initial distance,
 and what the paper's disturbance cases do to them.
 
-Runs ``aicardi1995`` (presets ``paper`` and ``robot``) on the ideal unicycle plant (7) and
+Runs ``aicardi1995`` (presets ``robotarium`` and ``robot``) on the ideal unicycle plant (7) and
 ``astolfi1996`` on the ideal chained plant (9), without disturbance, from 0.01, 0.1, 1, 10 and
 100 m in 20 seeded directions each (headings uniform in (-1.2, 1.2) rad), and prints per
 controller and distance: runs, failures, settled, median and worst settling time. Settling is

@@ -34,6 +34,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _docs import write_section  # noqa: E402
 
 from ftctrl import sweep  # noqa: E402
+from ftctrl.metrics import wrap_angle  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
 from ftctrl.tables import fmt, markdown_table  # noqa: E402
 
@@ -107,7 +108,7 @@ def main() -> int:
             sweep.execute(sw, out, workers=args.workers, progress=_Quiet())
             res = pq.read_table(out / "results.parquet").to_pylist()
             settled = [r["settling_time"] for r in res if r["settling_time"] is not None]
-            th = np.abs(np.angle(np.exp(1j * np.array([r["final.theta"] for r in res]))))  # wrapped to (-pi, pi]
+            th = np.abs(wrap_angle(np.array([r["final.theta"] for r in res])))  # wrapped to (-pi, pi]
             pos = np.array([max(abs(r["final.x"]), abs(r["final.y"])) for r in res])
             row = {"variant": label, "runs": len(res), "completed": sum(r["status"] == "ok" for r in res),
                    "settled": len(settled), "settled_share": len(settled) / len(res),

@@ -43,6 +43,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _docs import write_section  # noqa: E402
 
 from ftctrl import sweep  # noqa: E402
+from ftctrl.metrics import wrap_angle  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
 from ftctrl.tables import markdown_table, text_table  # noqa: E402
 
@@ -148,7 +149,7 @@ def compare_baselines(workers, overrides=None):
                     table.append([
                         f"{ctrl}/{sel[0]['controller.preset']}" if sel else ctrl, case, reading, plant, len(sel), len(ok),
                         len(settled), _med(settled), _med([float(np.hypot(r["final.x"], r["final.y"])) for r in ok]),
-                        _med([abs(float(np.angle(np.exp(1j * r["final.theta"])))) for r in ok]),
+                        _med([abs(float(wrap_angle(r["final.theta"]))) for r in ok]),
                         "; ".join(f"{k} ({v})" for k, v in sorted(why.items())) or "-",
                     ])
     headers = ["controller", "case", "disturbance", "plant", "runs", "completed", "settled", "median settle [s]",

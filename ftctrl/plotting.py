@@ -287,7 +287,10 @@ def plot_gap(results_dir: Path, out: Path | None = None) -> list[Path]:
     ax.bar(x - 0.2, [val(r, "dev_prev_max_position") for r in res], 0.4, label="from the rung before", color="#4682dc")
     ax.bar(x + 0.2, [val(r, "dev_first_max_position") for r in res], 0.4, label="from the first rung", color="#eb781e")
     ax.set_ylabel("max position deviation [m]")
-    ax.set_title(f"{doc['scenario_name']} on the {doc['ladder']['name']} ladder: {doc['summary']['line']}", fontsize=9, wrap=True)
+    ctrl = (doc.get("scenario") or {}).get("controller") or {}
+    who = f" ({ctrl['name']}/{ctrl.get('preset', '')})" if ctrl.get("name") else ""
+    ax.set_title(f"{doc['scenario_name']}{who} on the {doc['ladder']['name']} ladder: {doc['summary']['line']}", fontsize=9,
+                 wrap=True)
     ax.grid(axis="y", alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
     ax = axes[1]

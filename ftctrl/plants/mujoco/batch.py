@@ -336,12 +336,12 @@ class MujocoPlantBatch:
         """The row's physics columns (:attr:`step_columns`) from the sensors, as
         :class:`~.plant.MujocoPlant` logs them: the torques and slips at the start of the step, and
         whether this step's wheel commands saturated."""
-        s = self.sens[:, self._sens_cols].T  # (12, batch)
+        s = self._s = self.sens[:, self._sens_cols].T  # (12, batch); kept for the full log's columns
         lat, long_l, long_r = slips(s[VX], s[VY], s[GZ], s[VEL_L], s[VEL_R], self.radius, self.track)
         self._step_values = (s[TORQUE_L].copy(), s[TORQUE_R].copy(), np.asarray(sat, dtype=float), lat.copy(), long_l, long_r)
 
     def _full_values(self, k, v_cmd, om_cmd, wl_c, wr_c) -> tuple:
-        s = self.sens[:, self._sens_cols].T
+        s = self._s  # this row's sensors, read by _record
         B = self.batch
         d0, d1 = (np.broadcast_to(d[k], (B,)) for d in self.D_at)
         x, y, th = self._pose
