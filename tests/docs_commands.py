@@ -161,30 +161,10 @@ def _write_plugin_package(cwd: Path) -> None:
     (cwd / "src" / "my_pkg" / "my_controller.py").write_text(example_files()["my_controller.py"])
 
 
-def _copy_checkout(cwd: Path) -> None:
-    """A fresh clone: the files git tracks (and untracked, not ignored ones) of this checkout."""
-    try:
-        names = subprocess.run(["git", "ls-files", "-z", "-co", "--exclude-standard"], cwd=ROOT, check=True,
-                               capture_output=True).stdout.decode().split("\0")
-    except (OSError, subprocess.CalledProcessError):
-        names = [str(p.relative_to(ROOT)) for p in ROOT.rglob("*") if p.is_file() and not _ignored(p)]
-    for name in filter(None, names):
-        src = ROOT / name
-        if src.is_file():
-            (cwd / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, cwd / name)
-
-
-def _ignored(p: Path) -> bool:
-    parts = p.relative_to(ROOT).parts
-    return any(s.startswith((".venv", ".git", "results", "__pycache__", ".pytest_cache", ".ruff_cache")) for s in parts)
-
-
 SETUPS: dict[str, Callable[[Path], None]] = {
     "inputs": _copy_repo_inputs,
     "plugin": _write_plugin_example,
     "package": _write_plugin_package,
-    "clone": _copy_checkout,
 }
 
 
@@ -192,7 +172,7 @@ SETUPS: dict[str, Callable[[Path], None]] = {
 class Doc:
     """What a documented command is expected to do."""
 
-    tier: str  # "fast" (pytest), "slow" (.ci/docs_check) or "not run"
+    tier: str  # "fast" (pytest), "slow" (.ci/docs_check), "ci" (.ci/run's setup step, in the checkout) or "not run"
     exit: int | None = None  # expected exit code; None when not run
     why: str = ""  # not run: the reason; exit 1: the failed run, as the docs say it
     needs: tuple[str, ...] = ()  # SETUPS applied to its directory first, in order
@@ -234,9 +214,10 @@ REGISTRY: dict[str, Doc] = {
     "ftctrl bench verify results/bench-aicardi": Doc("fast", 0, after=(_BA,), output=("bit for bit identical",)),
     # README: Two commands
     'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/ftctrl run paper_case1_anftsmc': Doc(
-        "slow", 0, needs=("clone",), files=(".venv/bin/ftctrl", "results/paper_case1_anftsmc/summary.json")),
+        "ci", 0, files=(".venv/bin/ftctrl", "results/paper_case1_anftsmc/summary.json")),
     ".venv/bin/python -m pytest -q": Doc(
-        "not run", why="the test suite itself: .ci/run runs it (python -m pytest -q in its fresh environment .venv-ci)"),
+        "not run", why="the test suite itself: .ci/run runs it (python -m pytest -q in the .venv its set-up step made "
+        "from scratch with the README command above)"),
     # README: Physics
     _CASE1: Doc("fast", 1, _CASE1_WHY, output=_CASE1_OUT, files=("results/physics_case1_anftsmc/mujoco/timeseries.parquet",)),
     # README: Traction
@@ -542,12 +523,32 @@ def report(results: list[Result]) -> str:
     return "\n".join(lines)
 
 
+def ci_setup() -> int:
+    """The README's "set up and run the main job" command, exactly as shown, in the checkout itself:
+    ``.ci/run`` runs it first on its clean clone, so the install a new user types is the one the tests
+    then use (the environment is not installed twice). No time limit: nothing is installed yet to
+    calibrate one with, and ``.ci/run``'s own cap holds."""
+    (cmd,) = [c for c, d in REGISTRY.items() if d.tier == "ci"]
+    doc = REGISTRY[cmd]
+    print(f"ci setup: {cmd}", flush=True)
+    rc, wall, out = execute(cmd, ROOT, timeout=float("inf"))
+    problems = [] if rc == doc.exit else [f"exit {rc}, expected {doc.exit}"]
+    problems += [f"{f} missing" for f in doc.files if not (ROOT / f).exists()]
+    print(report([Result(cmd, rc, wall, out, problems)]), flush=True)
+    return 1 if problems else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="run or list the commands shown in the documentation")
     ap.add_argument("tier", nargs="?", choices=["fast", "slow", "all"], default="slow")
     ap.add_argument("--list", action="store_true", help="list every documented command and its entry, run nothing")
     ap.add_argument("--json", action="store_true", help="with --list: JSON")
+    ap.add_argument("--ci-setup", action="store_true",
+                    help="run the README's set-up command (the one \"ci\" entry) exactly as shown, in this checkout "
+                    "(.ci/run's first step, on a clean clone), and check what it must leave")
     args = ap.parse_args(argv)
+    if args.ci_setup:
+        return ci_setup()
     found = shown()
     if args.list:
         rows = [{**asdict(c), **asdict(REGISTRY[c.text])} if c.text in REGISTRY else {**asdict(c), "tier": "UNREGISTERED"}

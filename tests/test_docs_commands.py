@@ -85,14 +85,16 @@ def test_the_main_examples_are_found():
 
 def test_entries_are_complete():
     for cmd, d in REGISTRY.items():
-        assert d.tier in ("fast", "slow", "not run"), cmd
+        assert d.tier in ("fast", "slow", "ci", "not run"), cmd
         if d.tier == "not run":
             assert d.exit is None and len(d.why) > 20, cmd
         else:
             assert d.exit in (0, 1), cmd
             assert d.exit == 0 or d.why, f"{cmd}: a failed run is documented with its reason"
             assert all(a in REGISTRY and REGISTRY[a].tier != "not run" for a in d.after), cmd
-            assert set(d.needs) <= {"inputs", "plugin", "package", "clone"}, cmd
+            assert set(d.needs) <= {"inputs", "plugin", "package"}, cmd
+    assert [c for c, d in REGISTRY.items() if d.tier == "ci"] == [
+        'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/ftctrl run paper_case1_anftsmc']
 
 
 def test_a_failed_run_is_said_next_to_its_command():
