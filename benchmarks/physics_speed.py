@@ -4,13 +4,13 @@ Measures, for the bundled scene (models/warehouse_amr/scene.xml, 1 ms timestep):
 
 - raw ``mj_step``: one Python call per step, and ``mj_step(nstep=12000)`` in one call;
 - the closed loop of ``ftctrl`` (controller + inverse map + force disturbance + recording +
-  feedback), ``runner.run_mujoco`` on a 12 s run at control_dt = 1 ms (one physics step per
+  feedback), ``runner.run_on`` on a 12 s run at control_dt = 1 ms (one physics step per
   control step), without and with the paper's disturbance (case 1) and with odometry feedback;
 - batched, at nsim 256, 1024 and 2048 on all CPUs, against threads x raw single-thread ``mj_step``
   (the issue's reference) measured in the same block: ``mujoco.batch.Batch.step`` alone, one
   process per CPU each running raw ``mj_step`` at the same time (what the cores give together),
   and the batched closed loop (``MujocoPlantBatch``, controller vectorised over the members,
-  metrics streamed) in both thread layouts of ``runner.run_mujoco_batch_metrics``; and with a
+  metrics streamed) in both thread layouts of ``runner.run_batch_metrics``; and with a
   compiled model per member (``Batch.set_models``) against one shared model;
 - end to end: ``ftctrl run`` (``cli.main`` in this process: model build, settling, the run,
   metrics, results written to a temporary directory) of ``physics_low_friction`` on the MuJoCo
@@ -86,9 +86,9 @@ def closed_loop(reps, overrides):
     scn = scenario.load(ROOT / "scenarios" / "physics_case1_anftsmc.yaml", ["plant=mujoco", *overrides])
     times, status = [], None
     for _ in range(reps):
-        plant = runner.make_mujoco_plant(scn)  # model build and settling excluded
+        plant = runner.build_plant(scn, "mujoco")  # model build and settling excluded
         t0 = time.perf_counter()
-        run = runner.run_mujoco(scn, plant)
+        run = runner.run_on(scn, "mujoco", plant)
         times.append(time.perf_counter() - t0)
         status = run.status
         n = run.trajectory.n_rows
@@ -180,13 +180,13 @@ def batch_scenario(duration=1.0):
 
 
 def batch_closed_loop(nsim, nthread, split):
-    """One timing of ``runner.run_mujoco_batch_metrics`` (build and settling excluded)."""
+    """One timing of ``runner.run_batch_metrics`` (build and settling excluded)."""
     scn = batch_scenario()
     rng = __import__("numpy").random.default_rng(5)
     ics = [(1.0 + 0.5 * rng.uniform(), 0.5 * rng.uniform(-1, 1), 0.2 * rng.uniform(-1, 1)) for _ in range(nsim)]
-    plant = runner.make_mujoco_plant_batch(scn, ics, nthread, split=split)
+    plant = runner.make_batch(scn, "mujoco", ics, nthread=nthread, split=split)
     t0 = time.perf_counter()
-    out = runner.run_mujoco_batch_metrics(scn, ics, plant=plant)
+    out = runner.run_batch_metrics(scn, "mujoco", ics, groups=plant)
     wall = time.perf_counter() - t0
     return wall, nsim * scn.n_steps, all(r["failure"] is None for r in out)
 
@@ -207,11 +207,11 @@ def per_member_models(nsim, nthread, reps=2):
     for _ in range(reps):
         for out, mem in ((shared, None), (own, members)):
             t0 = time.perf_counter()
-            plant = runner.make_mujoco_plant_batch(base, ics, nthread, members=mem)
+            plant = runner.make_batch(base, "mujoco", ics, nthread=nthread, members=mem)
             if mem is not None:
                 build.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            runner.run_mujoco_batch_metrics(base, ics, plant=plant, members=mem)
+            runner.run_batch_metrics(base, "mujoco", ics, groups=plant, members=mem)
             out.append(time.perf_counter() - t0)
             del plant
     return min(shared), min(own), min(build)
@@ -280,10 +280,10 @@ def target_line(rows) -> str:
 
 def profile_top(overrides, k=12):
     scn = scenario.load(ROOT / "scenarios" / "physics_case1_anftsmc.yaml", ["plant=mujoco", *overrides])
-    plant = runner.make_mujoco_plant(scn)
+    plant = runner.build_plant(scn, "mujoco")
     prof = cProfile.Profile()
     prof.enable()
-    runner.run_mujoco(scn, plant)
+    runner.run_on(scn, "mujoco", plant)
     prof.disable()
     st = pstats.Stats(prof)
     total = sum(v[2] for v in st.stats.values())

@@ -6,7 +6,7 @@ process, is not counted), interleaved rep by rep (off, on, off, on, ...) after a
 Cases: a 12 s ideal run at control_dt = 1e-4 (``runner.run_ideal``, 120,000 steps: the loop
 reports every 1,000 steps); 256 batched ideal members, 12 s at 1e-3 (``run_ideal_batch_metrics``:
 a report per block of 100 rows); 64 batched physics members, 2 s at 1e-3, in two Python
-threads (``run_mujoco_batch_metrics``, nthread 2: reports from both threads, under the lock).
+threads (``run_batch_metrics``, nthread 2: reports from both threads, under the lock).
 
 Writes benchmarks/results/progress_overhead.json and the ``progress_overhead`` section of
 docs/benchmarks.md. Run: ``.venv/bin/python benchmarks/progress_overhead.py [--quick]``.
@@ -71,7 +71,7 @@ def _physics_batch():
     scn = scenario.load(ROOT / "scenarios" / "physics_case1_anftsmc.yaml", ["plant=mujoco", "duration=2.0"])
     rng = np.random.default_rng(2)
     initials = [(float(x), float(y), 0.0) for x, y in zip(rng.uniform(-2, 2, 64), rng.uniform(-2, 2, 64))]
-    return scn, lambda: runner.run_mujoco_batch_metrics(scn, initials, nthread=2)
+    return scn, lambda: runner.run_batch_metrics(scn, "mujoco", initials, nthread=2)
 
 
 CASES = [

@@ -161,9 +161,9 @@ def main():
     t_raw, t_braw, t_single, t_batch = [], [], [], []
     for _ in range(3):
         t_raw += ps.raw_per_call(1)
-        plant = runner.make_mujoco_plant(pscn)  # build and settling excluded
+        plant = runner.build_plant(pscn, "mujoco")  # build and settling excluded
         t0 = time.perf_counter()
-        runner.run_mujoco(pscn, plant)
+        runner.run_on(pscn, "mujoco", plant)
         t_single.append(time.perf_counter() - t0)
         t_braw.append(ps.batch_raw(nsim, threads)[0])
         w, bsteps, _ = ps.batch_closed_loop(nsim, threads, split=True)

@@ -11,13 +11,12 @@ Plugins (``--plugin``, and the entry points of the group ``ftctrl.plugins``; see
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import os
 import sys
 from pathlib import Path
 
-from . import controllers, limits, outputs, plugins, scenario
+from . import controllers, limits, outputs, plants, plugins, scenario
 from .config import ConfigError, describe
 from .disturbances import PRESETS, term_types
 from .resources import bundled_scenarios, resolve_scenario
@@ -41,34 +40,25 @@ def _load(args) -> scenario.Scenario:
     if plant is not None:
         scenario.PlantList._from_mapping(plant, "--plant")  # names checked once the plugins are in
     try:
-        limits.check_run(scn, runner_plants(scn, plant), lim)
+        notes = limits.check_run(scn, runner_plants(scn, plant), lim)
     except ConfigError as err:
         raise err.with_source(str(path)) from None
     for text in scenario.warnings(scn):
         print(f"warning: {path}: {text}", file=sys.stderr)
+    _print_notes(notes)
     return scn
+
+
+def _print_notes(notes) -> None:
+    """One ``note:`` line on stderr for each setting a plant chose itself (its plan's notes)."""
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
 
 
 def runner_plants(scn, plant) -> list[str]:
     from . import runner
 
     return runner.plants_of(scn, plant)
-
-
-def _check_physics_cost(scn, built: dict, args, source: str) -> None:
-    phys = built.get("mujoco")
-    if phys is not None:
-        try:
-            limits.check_physics_steps(scn, phys.n_sub, _limits(args))
-        except ConfigError as err:
-            raise err.with_source(source) from None
-
-
-def _plant_notes(built: dict) -> None:
-    """One ``note:`` line on stderr for each setting a plant chose itself (the physics timestep)."""
-    note = getattr(built.get("mujoco"), "timestep_note", None)
-    if note:
-        print(f"note: {note}", file=sys.stderr)
 
 
 RUN_TABLE_LEGEND = (
@@ -176,10 +166,8 @@ def cmd_run(args) -> int:
     outputs.check_path(out)
     try:
         built = runner.build_plants(scn, plant)
-    except ConfigError as err:  # found while building a plant (e.g. the mujoco: section)
+    except ConfigError as err:  # found while building a plant (e.g. its section)
         raise err.with_source(source) from None
-    _plant_notes(built)
-    _check_physics_cost(scn, built, args, source)
     od = outputs.claim(out, "run", args.overwrite, names=results.file_names(built))
     with od:
         mode, rec_rel = (args.rerun, None) if args.rerun == "off" else _rerun_target(args.rerun, od, args.overwrite,
@@ -194,17 +182,11 @@ def cmd_run(args) -> int:
                 rec_rel = od.rel(recorder.path)
                 if rec_rel is not None:
                     od.register([rec_rel])
-            phys = built.get("mujoco")
-            from .plants.mujoco.config import DEFAULT_MODEL
-            from .plants.mujoco_entry import robot_shape, shape_of
-
-            if phys is not None:
-                recorder.set_shape(RobotShape(**shape_of(phys.geo)))
-            elif scn.mujoco.model != DEFAULT_MODEL:  # an ideal run drawn as the scenario's own robot
-                with contextlib.suppress(ConfigError):
-                    recorder.set_shape(RobotShape(**robot_shape(scn)))
+            shape = plants.robot_shape(scn, built, built)  # an ideal run drawn as the scenario's own robot, if it names one
+            if shape is not None:
+                recorder.set_shape(RobotShape(**shape))
             observers = {name: recorder.observer(name) for name in built}
-        from .progress import Progress, mujoco_note
+        from .progress import Progress
 
         runs = []
         with Progress(f"ftctrl run {scn.name}", scn.duration * len(built), quiet=args.quiet, part=scn.duration) as bar:
@@ -213,7 +195,7 @@ def cmd_run(args) -> int:
                 runs += runner.run(scn, plant, observers, {name: obj})
         for r in runs:
             fl = r.trajectory.failure
-            note = mujoco_note(f"{scn.name} ({r.plant})", fl.reason, fl.t) if fl is not None else None
+            note = plants.failure_note(r.plant, f"{scn.name} ({r.plant})", fl.reason, fl.t) if fl is not None else None
             if note:
                 print(note, file=sys.stderr)
         extra = runner.comparisons(runs) or None
@@ -255,11 +237,9 @@ def cmd_validate(args) -> int:
     scn = _load(args)
     source = str(resolve_scenario(args.scenario))
     try:
-        built = runner.build_plants(scn, args.plant)
+        runner.build_plants(scn, args.plant)  # built, and so checked
     except ConfigError as err:
         raise err.with_source(source) from None
-    _plant_notes(built)
-    _check_physics_cost(scn, built, args, source)
     print(f"ok: {scn.name} (hash {scn.hash()}, {scn.n_steps} steps, controller {scn.controller.name}/{scn.controller.preset})")
     return EXIT_OK
 
@@ -274,7 +254,10 @@ def cmd_list(args) -> int:
             print(f"  {name:32s} {str(scn.plant):6s} {ctrl}, {scn.disturbance.preset}: {desc}")
         except ConfigError as err:
             print(f"  {name:32s} INVALID: {err}")
-    print(robots_text())
+    for name in plants.names():  # what each plant lists of its own (the MuJoCo robots)
+        listing = plants.get(name).listing
+        if listing is not None:
+            print(listing())
     print("controllers and presets:")
     width = max(14, *(len(n) for n in controllers.names()))
     for name in controllers.names():
@@ -286,31 +269,6 @@ def cmd_list(args) -> int:
     print("disturbance presets: " + ", ".join(PRESETS))
     print("disturbance terms:   " + ", ".join(sorted(term_types())))
     return EXIT_OK
-
-
-def robots_text() -> str:
-    """``ftctrl list``'s robots: each bundled robot and variant with its key numbers, read from its
-    compiled model (:func:`ftctrl.plants.mujoco.model.robot_summary`)."""
-    from . import robots
-    from .plants.mujoco import model as mdl
-    from .plants.mujoco.config import MujocoSpec
-
-    rows, bad = [], []
-    for name in robots.bundled():
-        for label in [name] + [f"{name}:{v}" for v in robots.variants(name)]:
-            try:
-                k = mdl.robot_summary(MujocoSpec(model=label))
-            except ConfigError as err:
-                bad.append(f"  {label} INVALID: {err}")
-                continue
-            rows.append([label, f"{k['mass']:.4g} kg", f"{k['wheel_radius']:.4g} m", f"{k['track']:.4g} m",
-                         f"{k['wheel_speed_limit']:.4g} rad/s", f"{k['v_max']:.3g} m/s", f"{k['omega_max']:.3g} rad/s",
-                         f"{k['torque_limit']:.3g} N m", f"{k['kv']:.4g} N m s"])
-    table = text_table(["robot", "mass", "wheel radius", "track", "wheel speed limit", "speed limit", "yaw limit",
-                        "torque limit", "servo kv"], rows)
-    lines = ["robots (mujoco.model: NAME or NAME:VARIANT; numbers from the compiled model):"]
-    lines += ["  " + ln.rstrip() for ln in table.splitlines()] + bad
-    return "\n".join(lines)
 
 
 def keys_text(markdown: bool = False) -> str:
@@ -390,6 +348,7 @@ def cmd_sweep(args) -> int:
     from . import sweep as sweep_mod
 
     sw = sweep_mod.load(args.sweep, _limits(args))
+    _print_notes(sw.notes)
     out = Path(args.out) if args.out else Path("results") / sw.name
     od = outputs.claim(out, "sweep", args.overwrite, names=sweep_mod.SWEEP_FILES)
     recorder = None
@@ -437,12 +396,14 @@ def cmd_gap(args) -> int:
     data = scenario.load_data(path, args.set, lim)
     ladder, ladder_source = gap.load_ladder(args.ladder, lim)
     rungs = gap.resolve(data, ladder, str(path))
+    notes: list[str] = []
     for r in rungs:
         if r.scenario is not None:
             try:
-                limits.check_run(r.scenario, [r.rung.plant], lim)
+                notes += [n for n in limits.check_run(r.scenario, [r.rung.plant], lim) if n not in notes]
             except ConfigError as err:
                 raise err.with_source(f"{path} (ladder rung {r.rung.name})") from None
+    _print_notes(notes)
     out = Path(args.out) if args.out else Path("results") / f"{scn.name}-gap"
     outputs.check_path(out)
     od = outputs.claim(out, "gap", args.overwrite, names=gap.file_names(rungs))
@@ -459,10 +420,9 @@ def cmd_gap(args) -> int:
             rel = od.rel(recorder.path) if recorder.path is not None else None
             if rel is not None:
                 od.register([rel])
-            if "mujoco" in kinds.values():
-                from .plants.mujoco_entry import robot_shape
-
-                recorder.set_shape(RobotShape(**robot_shape(scn)))
+            shape = plants.robot_shape(scn, dict.fromkeys(kinds.values()))
+            if shape is not None:
+                recorder.set_shape(RobotShape(**shape))
             observers = {name: recorder.observer(name) for name in names}
         from .progress import Progress
 

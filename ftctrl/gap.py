@@ -19,7 +19,7 @@ A ladder file (YAML, converted strictly like a scenario)::
 A value ``"@robot.NAME"`` is the robot's own parameter, read from the scenario's compiled MuJoCo
 model: ``wheel_radius`` [m], ``track`` [m], ``wheel_speed_limit`` [rad/s], ``torque_limit``
 [N m], ``servo_lag_v`` and ``servo_lag_omega`` [s] (the servos' first-order time constants of the
-forward speed and the turn rate; :func:`ftctrl.plants.mujoco_entry.robot_parameters`). The
+forward speed and the turn rate; :func:`ftctrl.plants.mujoco.entry.robot_parameters`). The
 default ladder is ``ftctrl/ladders/default.yaml``; its rungs are documented there.
 
 What each rung changed from the rung before is listed key by key, each key in one effect group
@@ -96,7 +96,7 @@ def load_ladder(path: str | Path | None = None, limits: limits_mod.Limits = limi
 
 def robot_parameters(scn) -> dict[str, float]:
     """The robot's own parameters (for ``@robot.NAME`` values), from the compiled model."""
-    from .plants import mujoco_entry
+    from .plants.mujoco import entry as mujoco_entry
 
     return mujoco_entry.robot_parameters(scn)
 

@@ -10,7 +10,7 @@ name            default      what it bounds
 =============== ============ =============================================================
 ``file_size``   1 MiB        bytes of one YAML file (scenario or sweep), before it is parsed
 ``yaml_nodes``  100,000      values in one YAML document, aliases expanded
-``steps``       2e7          simulation steps of one run on one plant (physics steps on MuJoCo)
+``steps``       2e7          simulation steps of one run on one plant (a plant's own steps, e.g. physics steps)
 ``memory``      4 GiB        estimated time-series memory of one run (every plant), or of one
                              batch of a sweep
 ``runs``        100,000      runs of one sweep, counted before the axes are expanded
@@ -33,7 +33,7 @@ MIB = 1024**2
 # Bytes per logged value of the scalar loop (rows are Python tuples of floats, then numpy
 # columns): the traced peak (tracemalloc) is 834 B per row of 15 values on the ideal plant, so 72 B
 # per value bounds it from above (by 1.3x). A plant that logs more compactly says so in its entry
-# (``meta["bytes_per_value"]``: MuJoCo, whose plant keeps its sensors in numpy, 0.95-1.0 kB per
+# (``PlantEntry.bytes_per_value``: MuJoCo, whose plant keeps its sensors in numpy, 0.95-1.0 kB per
 # row of 31 values, 48 B per value, by 1.3-1.6x); tests/test_limits.py checks the bound against
 # traced runs.
 BYTES_PER_VALUE = 72
@@ -95,32 +95,48 @@ def columns(scn, plant: str) -> int:
 
     ctrl = controllers.get(scn.controller.name)
     entry = plants.get(plant)
-    of = entry.meta.get("columns_of")  # a plant whose columns depend on the scenario
-    return LOOP_COLUMNS + len(ctrl.signal_names) + len(ctrl.memory_names) + len(of(scn) if of else entry.columns)
+    own = entry.columns_of(scn) if entry.columns_of is not None else entry.columns  # may depend on the scenario
+    return LOOP_COLUMNS + len(ctrl.signal_names) + len(ctrl.memory_names) + len(own)
 
 
 def timeseries_bytes(scn, plants: list[str]) -> float:
     """Estimated memory of the in-memory time series of one run of ``scn`` on ``plants``."""
     from . import plants as registry
 
-    return float(sum(scn.n_steps * columns(scn, p) * registry.get(p).meta.get("bytes_per_value", BYTES_PER_VALUE)
+    return float(sum(scn.n_steps * columns(scn, p) * (registry.get(p).bytes_per_value or BYTES_PER_VALUE)
                      for p in plants))
 
 
 def n_terms(scn) -> int:
+    """Disturbance terms of ``scn``, with those of every plant section that holds terms of its own
+    (a section's ``n_terms()``: e.g. the raw forces of ``mujoco:``)."""
     d = scn.disturbance
-    forces = scn.mujoco.forces
-    return len(d.D0) + len(d.D1) + sum(len(getattr(f, c)) for f in forces for c in ("fx", "fy", "fz", "tx", "ty", "tz"))
+    own = 0
+    for f in dataclasses.fields(scn):
+        count = getattr(getattr(scn, f.name), "n_terms", None)
+        own += count() if callable(count) else 0
+    return len(d.D0) + len(d.D1) + own
 
 
-def check_run(scn, plants: list[str], limits: Limits = DEFAULT, timeseries: bool = True) -> None:
-    """Refuse a run whose steps, time-series memory or term count exceed ``limits``
-    (before any plant is built). Raises :class:`ConfigError` with the estimate."""
+def check_run(scn, plants: list[str], limits: Limits = DEFAULT, timeseries: bool = True, built: dict | None = None
+              ) -> list[str]:
+    """Refuse a run whose steps (each plant's simulation steps included: its plan's steps per
+    control step), time-series memory or term count exceed ``limits``, before anything runs
+    (``built``: the plants already built, by name; the others are planned from the scenario).
+    Raises :class:`ConfigError` with the estimate; returns the plants' notes (``note:`` lines'
+    text, each once)."""
+    from . import plants as registry
+
     steps = scn.n_steps
     dt = f"{scn.duration:.3g} s at control_dt {scn.control_dt:g} is {steps:.3g} steps"
     if steps > limits.steps:
         raise ConfigError("duration", f"!{dt}; the limit is {limits.steps:.3g} steps per run "
                           f"(raise it with {limits.flag('steps')}, or use a shorter duration or a coarser control_dt)")
+    notes: list[str] = []
+    for name in plants:
+        plan = registry.plan_of(scn, name, (built or {}).get(name))
+        check_plant_steps(scn, plan, limits)
+        notes += [n for n in plan.notes if n not in notes]
     if timeseries:
         mem = timeseries_bytes(scn, plants)
         if mem > limits.memory:
@@ -131,15 +147,18 @@ def check_run(scn, plants: list[str], limits: Limits = DEFAULT, timeseries: bool
     if terms > limits.terms:
         raise ConfigError("disturbance", f"!{terms} disturbance and force terms; the limit is {limits.terms:.0f} "
                           f"(raise it with {limits.flag('terms')})")
+    return notes
 
 
-def check_physics_steps(scn, substeps: int, limits: Limits = DEFAULT) -> None:
-    """Refuse a MuJoCo run whose physics steps (control steps x substeps) exceed ``limits.steps``."""
-    steps = scn.n_steps * substeps
-    if steps > limits.steps:
-        raise ConfigError("duration", f"!{scn.duration:.3g} s at {substeps} physics steps per control step "
-                          f"is {steps:.3g} physics steps; the limit is {limits.steps:.3g} per run (raise it with "
-                          f"{limits.flag('steps')}, or use a shorter duration or a larger mujoco.timestep)")
+def check_plant_steps(scn, plan, limits: Limits = DEFAULT) -> None:
+    """Refuse a run whose plant steps (control steps x the plan's steps per control step, e.g.
+    MuJoCo's physics steps) exceed ``limits.steps``."""
+    n = plan.steps_per_control
+    steps = scn.n_steps * n
+    if n > 1 and steps > limits.steps:
+        raise ConfigError("duration", f"!{scn.duration:.3g} s at {n} {plan.step_name} per control step "
+                          f"is {steps:.3g} {plan.step_name}; the limit is {limits.steps:.3g} per run (raise it with "
+                          f"{limits.flag('steps')}, or use a shorter duration or {plan.cheaper})")
 
 
 def count_nodes(data, limit: float) -> int:

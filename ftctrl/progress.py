@@ -21,7 +21,6 @@ is left is formatting one line.
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import sys
 import threading
@@ -219,18 +218,3 @@ def _after_fork_in_child() -> None:
 
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(before=_before_fork, after_in_parent=_after_fork_in_parent, after_in_child=_after_fork_in_child)
-
-
-_WARN = re.compile(r"MuJoCo warning mjWARN_(\w+)")
-
-
-def mujoco_note(who: str, reason: str | None, t: float | None) -> str | None:
-    """ftctrl's line for a run that failed on a MuJoCo warning (MuJoCo's own message is not
-    printed: :mod:`ftctrl.plants.mujoco.model` installs a handler), or ``None`` for other runs."""
-    m = _WARN.match(reason or "")
-    if m is None:
-        return None
-    kind = m.group(1)
-    what = f"an unstable simulation ({kind[3:]})" if kind.startswith("BAD") else f"warning {kind}"
-    at = f" at t={t:.4g} s" if t is not None else ""
-    return f"note: {who}: MuJoCo reported {what}{at}; counted as a failed run"

@@ -81,18 +81,8 @@ def run_ideal(scn: Scenario, observer=None) -> Run:
     return run_on(scn, "ideal", observer=observer)
 
 
-def run_mujoco(scn: Scenario, plant=None, observer=None) -> Run:
-    """:func:`run_on` the MuJoCo plant."""
-    return run_on(scn, "mujoco", plant, observer)
-
-
 def make_ideal_plant(scn: Scenario):
     return build_plant(scn, "ideal")
-
-
-def make_mujoco_plant(scn: Scenario):
-    """Build (and so check) the physics plant; raises ConfigError for a bad ``mujoco:`` section."""
-    return build_plant(scn, "mujoco")
 
 
 # --- batches -------------------------------------------------------------------------------------
@@ -105,10 +95,6 @@ def batchable(scn: Scenario, name: str | None = None) -> bool:
         return False
     entry = plants.get(names[0])
     return entry.build_batch is not None and entry.batchable(scn)
-
-
-def batchable_physics(scn: Scenario) -> bool:
-    return batchable(scn, "mujoco")
 
 
 def disturbances(scn: Scenario, members, n: int) -> list:
@@ -137,8 +123,8 @@ def run_batch_metrics(scn: Scenario, name: str, initials, members=None, nthread:
     """Metrics and final states of ``scn`` on plant ``name`` from several initial poses, batched,
     without a full log: per member ``{"final", "failure", "metrics"}``, the metrics equal to
     :func:`run_on`'s for the same trajectory. ``groups``: what :func:`make_batch` returned (built
-    outside, e.g. to time the run alone); several groups run in Python threads (the MuJoCo batch
-    releases the GIL while it steps). Results are in the order of ``initials``."""
+    outside, e.g. to time the run alone); several groups run in Python threads (a plant's
+    batch may release the GIL while it steps). Results are in the order of ``initials``."""
     groups = groups if groups is not None else make_batch(scn, name, initials, members, nthread, **options)
     if not isinstance(groups, list):
         groups = [groups]
@@ -168,30 +154,7 @@ def run_ideal_batch_metrics(scn: Scenario, initials, block_rows: int = BLOCK_ROW
     return run_batch_metrics(scn, "ideal", initials, members, block_rows=block_rows)
 
 
-def run_mujoco_batch_metrics(scn: Scenario, initials, nthread: int = 0, block_rows: int = BLOCK_ROWS, plant=None,
-                             split: bool = True, members=None) -> list[dict]:
-    return run_batch_metrics(scn, "mujoco", initials, members, nthread, block_rows, groups=plant, split=split)
-
-
-def make_mujoco_plant_batch(scn: Scenario, initials, nthread: int = 0, split: bool = True, members=None):
-    groups = make_batch(scn, "mujoco", initials, members, nthread, split=split)
-    return groups if split else groups[0]
-
-
-def make_ideal_plant_batch(scn: Scenario, initials, disturbance=None):
-    return make_batch(scn, "ideal", initials)[0] if disturbance is None else plants.get("ideal").build_batch(
-        scn, list(initials), [disturbance] * len(list(initials)))[0]
-
-
 # --- metrics and comparisons ---------------------------------------------------------------------
-
-
-def bounds(dist, d0, d1) -> tuple[float, float]:
-    """The disturbance's bounds; for unbounded terms (noise) the sampled maximum."""
-    b = dist.bounds()
-    if not all(math.isfinite(v) for v in b):
-        b = (float(np.max(np.abs(d0))), float(np.max(np.abs(d1))))
-    return b
 
 
 def _metrics(scn: Scenario, traj: Trajectory, controller, constants: dict | None = None) -> dict:
@@ -206,7 +169,7 @@ def _metrics(scn: Scenario, traj: Trajectory, controller, constants: dict | None
 
 
 def comparison(a: Run, b: Run) -> dict:
-    """Run ``b`` against run ``a`` (e.g. physics against ideal) over their common rows: position
+    """Run ``b`` against run ``a`` (e.g. one plant against another) over their common rows: position
     [m] and heading [rad] deviations, settling-time difference (b - a, s; null if either never
     settles). The settling times are keyed by plant name."""
     ca, cb = a.trajectory.columns, b.trajectory.columns

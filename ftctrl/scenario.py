@@ -63,7 +63,7 @@ ROBOT_ENVELOPE: contextvars.ContextVar = contextvars.ContextVar("ftctrl_robot_en
 def default_envelope() -> dict[str, float]:
     """The envelope of the default robot (``mujoco.model``'s default), for a controller spec built
     outside a scenario."""
-    from .plants.mujoco_entry import robot_envelope
+    from .plants.mujoco.entry import robot_envelope
 
     return robot_envelope({})
 
@@ -538,7 +538,7 @@ def from_data(data: Any, source: str = "<data>", base_dir: Path | None = None) -
         data = resolve_paths(json.loads(json.dumps(data)), base_dir)
 
     def envelope():
-        from .plants.mujoco_entry import robot_envelope
+        from .plants.mujoco.entry import robot_envelope
 
         return robot_envelope(data.get("mujoco"))
 

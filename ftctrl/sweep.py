@@ -45,10 +45,10 @@ from typing import Any
 import numpy as np
 
 from . import limits as limits_mod
-from . import outputs
+from . import outputs, plants
 from . import scenario as scenario_mod
 from .config import ConfigError, convert, convert_value, param
-from .progress import Progress, mujoco_note
+from .progress import Progress
 from .scenario import PlantList
 
 
@@ -94,6 +94,7 @@ class Sweep:
     timeseries: bool
     spec: dict = field(hash=False)
     min_batch: int = 1
+    notes: tuple[str, ...] = ()  # the plants' notes on what they chose themselves (each once), for note: lines
 
 
 # --- the sweep file, typed (converted by ftctrl.config.convert like a scenario) --------------------
@@ -337,6 +338,7 @@ def load(path: str | Path, limits: limits_mod.Limits = limits_mod.DEFAULT) -> Sw
     from . import runner
 
     runs = []
+    notes: list[str] = []
     total_steps = 0
     combos = itertools.product(*expanded) if expanded else [()]
     for index, combo in enumerate(combos):
@@ -351,7 +353,8 @@ def load(path: str | Path, limits: limits_mod.Limits = limits_mod.DEFAULT) -> Sw
                 overrides[k] = scenario_mod.resolve_path(overrides[k], path.parent)
         try:
             resolved = scenario_mod.from_data(apply_values(base_data, overrides, source), source)
-            limits_mod.check_run(resolved, runner.plants_of(resolved), limits, timeseries=bool(timeseries))
+            got = limits_mod.check_run(resolved, runner.plants_of(resolved), limits, timeseries=bool(timeseries))
+            notes += [n for n in got if n not in notes]
         except ConfigError as err:
             where = f" (sweep run {index}: {_short(labels)})"
             expected = err.expected + where if not err.expected.startswith("!") else err.expected + where
@@ -364,7 +367,7 @@ def load(path: str | Path, limits: limits_mod.Limits = limits_mod.DEFAULT) -> Sw
                               source=source)
     if not runs:
         raise ConfigError("axes", "axes that produce at least one run", source=source)
-    return Sweep(name, source, str(base_path), tuple(runs), plant, batch, timeseries, data, spec.min_batch)
+    return Sweep(name, source, str(base_path), tuple(runs), plant, batch, timeseries, data, spec.min_batch, tuple(notes))
 
 
 def _short(labels: dict) -> str:
@@ -550,7 +553,8 @@ def _execute(sweep, od, executor, workers, scheduler, progress, stop_after, obse
             od.write_file(f"runs/{rec['run_id']}.json", json.dumps(rec, indent=1).encode(), lazy=True)
             n_failed += any(row["status"] != "ok" for row in rec["rows"])
             for row in rec["rows"]:
-                note = mujoco_note(f"run {rec['index']} ({row['plant']})", row["failure"], row["failure_t"])
+                note = plants.failure_note(row["plant"], f"run {rec['index']} ({row['plant']})", row["failure"],
+                                           row["failure_t"])
                 if note and hasattr(progress, "note"):
                     progress.note(note)  # above the status line
                 elif note:

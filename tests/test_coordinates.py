@@ -121,7 +121,7 @@ def test_unicycle_controller_turns_through_pi_half_on_the_mujoco_robot():
 def test_unicycle_controller_batched_on_mujoco_equals_the_single_run():
     s = scenario.from_data({**scn(duration=1.0).to_dict(), "plant": "mujoco", "mujoco": {"disturbance_mapping": "none"}})
     (single,) = runner.run(s)
-    (res,) = runner.run_mujoco_batch_metrics(s, [(0.5, -0.3, 0.4)], nthread=1)
+    (res,) = runner.run_batch_metrics(s, "mujoco", [(0.5, -0.3, 0.4)], nthread=1)
     assert res["failure"] is None
     for k in ("x", "y", "theta"):
         assert res["final"][k] == pytest.approx(single.trajectory.final[k], abs=1e-9)

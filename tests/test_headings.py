@@ -59,7 +59,7 @@ def test_unicycle_law_on_the_robot_from_a_heading_past_pi_half(theta):
     # it has turned round and closed on the goal: the distance fell below 70 % of the 1.118 m start
     f = run.trajectory.final
     assert math.hypot(f["x"], f["y"]) < 0.7 * math.hypot(1.0, 0.5)
-    batch = runner.run_mujoco_batch_metrics(s, [(1.0, 0.5, theta), (1.0, 0.5, 0.0)], nthread=1)
+    batch = runner.run_batch_metrics(s, "mujoco", [(1.0, 0.5, theta), (1.0, 0.5, 0.0)], nthread=1)
     assert batch[0]["failure"] is None and batch[1]["failure"] is None
     for k in ("x", "y", "theta"):
         assert batch[0]["final"][k] == pytest.approx(f[k], rel=1e-7, abs=1e-9)

@@ -107,7 +107,7 @@ def test_yaml_overrides_reach_the_compiled_model():
         assert act.dyntype[0] == mujoco.mjtDyn.mjDYN_FILTEREXACT and act.dynprm[0] == 0.03
     # and from YAML through the scenario loader
     scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml", ["mujoco.payload_mass=7.5"])
-    plant = runner.make_mujoco_plant(scn)
+    plant = runner.build_plant(scn, "mujoco")
     assert plant.model.geom("left_wheel").friction[0] == 0.3
     assert plant.model.body_subtreemass[chassis] == pytest.approx(base.body_subtreemass[chassis] + 7.5)
 
@@ -226,9 +226,9 @@ def test_batched_physics_equals_single_runs_member_by_member(split):
     scn = scenario.load(ROOT / "scenarios" / "physics_low_friction.yaml",
                         ["plant=mujoco", "duration=3.0", "disturbance.preset=case2", "mujoco.friction=1.0"])
     ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (2.0, 0.2, -0.1)]
-    batch = runner.run_mujoco_batch_metrics(scn, ics, nthread=2, split=split)
+    batch = runner.run_batch_metrics(scn, "mujoco", ics, nthread=2, split=split)
     assert len(batch) == len(ics)
-    assert runner.batchable_physics(scn)
+    assert runner.batchable(scn, "mujoco")
     assert_batch_equals_singles(batch, [scn] * len(ics), ics)
 
 
@@ -245,10 +245,10 @@ def test_batched_physics_per_member_models_and_disturbances_equal_single_runs():
                              ["plant=mujoco", "duration=2.0", "disturbance.preset=case2",
                               *[f"{k}={v}" for k, v in o.items()]]) for o in over]
     ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (1.5, 0.2, -0.1)]
-    plants = runner.make_mujoco_plant_batch(base, ics, 2, members=members)
+    plants = runner.make_batch(base, "mujoco", ics, nthread=2, members=members)
     assert [p.batch for p in plants] == [2, 1]
     assert plants[0].sim.models is not None  # one compiled model per member
-    batch = runner.run_mujoco_batch_metrics(base, ics, plant=plants, members=members)
+    batch = runner.run_batch_metrics(base, "mujoco", ics, groups=plants, members=members)
     assert_batch_equals_singles(batch, members, ics, metric_keys=("peak_torque", "peak_slip_lateral", "rms_slip_lateral",
                                                                   "energy", "iae", "d1_bar", "fixed_time_bound"))
     # the members really differ (else the test would not test anything)
@@ -278,7 +278,7 @@ def test_batched_physics_with_noise_and_odometry_equals_single_runs(feedback):
             ["mujoco.noise.heading_std=0.005", "mujoco.noise.seed=1"]]
     members = [scenario.load(f, [*common, *o]) for o in over]
     ics = [(1.0, 0.5, 0.0), (0.5, -0.3, 0.2), (1.5, 0.2, -0.1), (0.8, 0.8, 0.3)]
-    batch = runner.run_mujoco_batch_metrics(members[0], ics, nthread=2, members=members)
+    batch = runner.run_batch_metrics(members[0], "mujoco", ics, nthread=2, members=members)
     assert_batch_equals_singles(batch, members, ics)
     # the feedback really differed from the pose (noise or odometry drift reached the controller)
     assert any(abs(r["final"]["z0"] - r["final"]["x"]) > 1e-6 for r in batch)
@@ -290,10 +290,10 @@ def test_batched_friction_axis_uses_one_model_and_equals_single_runs():
     f = ROOT / "scenarios" / "physics_low_friction.yaml"
     members = [scenario.load(f, ["plant=mujoco", "duration=1.5", f"mujoco.friction={mu}"]) for mu in (1.0, 0.3, 0.6)]
     ics = [(1.0, 0.5, 0.0)] * 3
-    plants = runner.make_mujoco_plant_batch(members[0], ics, 1, members=members)
+    plants = runner.make_batch(members[0], "mujoco", ics, nthread=1, members=members)
     (plant,) = plants
     assert plant.sim.models is None and plant.sim.expanded("geom_friction") is not None
-    batch = runner.run_mujoco_batch_metrics(members[0], ics, plant=plants, members=members)
+    batch = runner.run_batch_metrics(members[0], "mujoco", ics, groups=plants, members=members)
     for one, res in zip(members, batch):
         single = runner.run(one)[0]
         for k in ("x", "y", "theta"):

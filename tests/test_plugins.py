@@ -229,7 +229,7 @@ CLASH = {  # what the plugin registers, the name that clashes, the line's ending
     "plant": ("import dataclasses\nfrom ftctrl import plants\n\n"
               "def build(scn, coordinates):\n    raise RuntimeError('not built')\n\n"
               "plants.register(plants.PlantEntry('mujoco', 'mine', build){how})\n",
-              "registers plant 'mujoco', which ftctrl.plants.mujoco_entry already registered "
+              "registers plant 'mujoco', which ftctrl.plants.mujoco.entry already registered "
               "(to override it, say so: plants.register(entry, replace=True))"),
 }
 

@@ -108,10 +108,12 @@ def test_unstable_sweep_gives_one_note_per_failed_run_and_batch_names_the_warnin
 
 
 def test_mujoco_note_only_for_warnings():
-    assert progress.mujoco_note("run 3 (mujoco)", "MuJoCo warning mjWARN_CONTACTFULL (unstable simulation)", 1.5) == (
+    from ftctrl.plants.mujoco.entry import failure_note
+
+    assert failure_note("run 3 (mujoco)", "MuJoCo warning mjWARN_CONTACTFULL (unstable simulation)", 1.5) == (
         "note: run 3 (mujoco): MuJoCo reported warning CONTACTFULL at t=1.5 s; counted as a failed run")
-    assert progress.mujoco_note("x", "robot flipped (chassis tilted more than 60 degrees)", 1.0) is None
-    assert progress.mujoco_note("x", None, None) is None
+    assert failure_note("x", "robot flipped (chassis tilted more than 60 degrees)", 1.0) is None
+    assert failure_note("x", None, None) is None
 
 
 # --- the display through the command line ----------------------------------------------------------
@@ -248,7 +250,7 @@ def test_batched_loops_report_every_member_second(plant):
         if plant == "ideal":
             runner.run_ideal_batch_metrics(scn, initials)
         else:  # two groups in two Python threads
-            runner.run_mujoco_batch_metrics(scn, initials, nthread=2)
+            runner.run_batch_metrics(scn, "mujoco", initials, nthread=2)
     assert bar._partial == pytest.approx(4 * 1.0)
 
 

@@ -14,9 +14,9 @@ from ftctrl import cli, controllers, gap, robots, scenario
 from ftctrl.config import ConfigError
 from ftctrl.disturbances import Disturbance, Sin
 from ftctrl.plants.mujoco.config import MujocoSpec, RateLimit
+from ftctrl.plants.mujoco.entry import robot_envelope, robot_parameters
 from ftctrl.plants.mujoco.model import RobotGeometry, build_model, layout, robot_summary
 from ftctrl.plants.mujoco.plant import MujocoPlant
-from ftctrl.plants.mujoco_entry import robot_envelope, robot_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ("warehouse_amr", "turtlebot3_burger")

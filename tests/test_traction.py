@@ -182,11 +182,11 @@ def test_batched_traction_and_wheel_velocity_equal_single_runs():
     base = scenario.from_data(_scn())
     members = [scenario.from_data(_set(_scn(), o)) for o in over]
     ics = [(0.5, 0.2, 0.1), (0.4, -0.2, 0.0), (0.6, 0.1, 0.2)]
-    batch = runner.run_mujoco_batch_metrics(base, ics, nthread=2, members=members)
+    batch = runner.run_batch_metrics(base, "mujoco", ics, nthread=2, members=members)
     assert_batch_equals_singles(batch, members, ics)
     assert len({round(r["metrics"]["traction_available_force"], 6) for r in batch}) == 3
     wv = [scenario.from_data(_set(_scn(), {**o, "mujoco.disturbance_mapping": "wheel_velocity"})) for o in over]
-    assert_batch_equals_singles(runner.run_mujoco_batch_metrics(wv[0], ics, nthread=2, members=wv), wv, ics)
+    assert_batch_equals_singles(runner.run_batch_metrics(wv[0], "mujoco", ics, nthread=2, members=wv), wv, ics)
 
 
 def _set(data, over):
@@ -291,7 +291,7 @@ def test_rate_limit_metrics_and_batch_equal_single_runs():
     over = [{"mujoco.rate_limit.mode": m, "mujoco.payload_mass": p} for m, p in (("yaw_first", 5.0), ("yaw_first", 20.0))]
     members = [scenario.from_data(_set(_scn(), o)) for o in over]
     ics = [(0.5, 0.2, 0.1), (0.4, -0.2, 0.0)]
-    batch = runner.run_mujoco_batch_metrics(members[0], ics, nthread=2, members=members)
+    batch = runner.run_batch_metrics(members[0], "mujoco", ics, nthread=2, members=members)
     assert_batch_equals_singles(batch, members, ics)
     m = batch[0]["metrics"]
     assert 0.0 < m["rate_limited_fraction"] <= 1.0
@@ -299,7 +299,7 @@ def test_rate_limit_metrics_and_batch_equal_single_runs():
     assert batch[0]["metrics"]["rate_limit_accel"] > batch[1]["metrics"]["rate_limit_accel"]  # heavier: slower ramps
     for mode in ("wheel", "curvature"):
         one = [scenario.from_data(_set(_scn(), {"mujoco.rate_limit.mode": mode}))]
-        assert_batch_equals_singles(runner.run_mujoco_batch_metrics(one[0], ics[:1], nthread=1, members=one), one, ics[:1])
+        assert_batch_equals_singles(runner.run_batch_metrics(one[0], "mujoco", ics[:1], nthread=1, members=one), one, ics[:1])
 
 
 def test_wheel_velocity_body_set_points_by_hand_and_no_singularity():

@@ -33,7 +33,7 @@ class RobotScaled:
     ``gains(envelope)`` returns the preset's Gains for a robot ``envelope``: a mapping with the
     robot's ``wheel_radius`` R [m], ``track`` L [m] and ``wheel_speed_limit`` w_max [rad/s]. A
     scenario passes its own robot's envelope (``mujoco.model``, read from the compiled model, with
-    ``mujoco.wheel_speed_limit`` where set: :func:`ftctrl.plants.mujoco_entry.robot_envelope`), also
+    ``mujoco.wheel_speed_limit`` where set: :func:`ftctrl.plants.mujoco.entry.robot_envelope`), also
     when it runs on the ideal plant, so a preset means the same on every robot; a program calls
     ``Controller.from_preset(name, envelope=...)``.
     """

@@ -13,7 +13,6 @@ import numpy as np
 from ...config import ConfigError
 from ...mathops import ARRAY
 from ..inverse_map import DiffDrive, chained_to_unicycle, rate_limit, wheel_commands, wheel_velocity_inputs
-from ..mujoco_entry import PER_MEMBER_KEYS
 from . import model as mdl
 from .config import MujocoSpec, SensorNoise
 from .maths import (
@@ -27,6 +26,7 @@ from .maths import (
     traction_ratios,
     warning_reason,
 )
+from .members import PER_MEMBER_KEYS
 from .plant import MujocoPlant
 from .sensors import GZ, POS_L, POS_R, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY, sensor_index
 from .wrench import Traction, nominal_demand, sample_wrench, servo_inverse, traction_of

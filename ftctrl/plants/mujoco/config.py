@@ -120,6 +120,10 @@ class MujocoSpec:
         if not self.model:
             raise ConfigError("model", "a bundled robot's name or a path to an MJCF file", self.model)
 
+    def n_terms(self) -> int:
+        """Terms of the raw ``forces`` (counted against ``--limit terms`` with the disturbance's)."""
+        return sum(len(getattr(f, c)) for f in self.forces for c in ("fx", "fy", "fz", "tx", "ty", "tz"))
+
     def _to_mapping(self) -> dict:
         """Plain data; settings added after a scenario's hash was first recorded are left out
         while they hold their defaults (``rate_limit`` off), so those hashes do not change."""

@@ -18,8 +18,10 @@ import numpy as np
 from ... import robots
 from ...config import ConfigError
 from ...resources import data_dir
+from ...timing import whole_multiple
 from .config import MujocoSpec
 from .sensors import add_missing_sensors
+from .timing import adapted_timestep, compatible_timestep  # noqa: F401  (re-exported)
 
 _INTEGRATORS = {
     "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
@@ -37,7 +39,7 @@ WARNINGS = sorted(
 # MuJoCo prints each warning ("WARNING: Nan, Inf or huge value in QACC ...") to stdout/stderr and
 # appends it to MUJOCO_LOG.TXT in the working directory unless a handler is installed. The plants
 # read the warning counters themselves (a warning fails the run, and the command prints one note
-# per such run: ftctrl.progress.mujoco_note), so the handler only keeps the latest messages.
+# per such run: ftctrl.plants.mujoco.entry.failure_note), so the handler only keeps the latest messages.
 RECENT_WARNINGS: collections.deque[str] = collections.deque(maxlen=100)
 
 
@@ -220,24 +222,12 @@ def build_model(cfg: MujocoSpec) -> mujoco.MjModel:
 # --- timing and geometry -------------------------------------------------------------------------
 
 
-def _whole(n: float) -> bool:
-    return round(n) >= 1 and abs(n - round(n)) <= 1e-6 * max(1.0, n)
-
-
 def steps_per_control(model: mujoco.MjModel, control_dt: float) -> int:
     """Physics steps per control step; ``control_dt`` must be a whole multiple of the timestep."""
-    n = control_dt / model.opt.timestep
-    if not _whole(n):
+    n = whole_multiple(control_dt, float(model.opt.timestep))
+    if n is None:
         raise ConfigError("control_dt", f"a whole multiple of the physics timestep {model.opt.timestep:g} s", control_dt)
-    return int(round(n))
-
-
-def compatible_timestep(model_timestep: float, control_dt: float) -> float:
-    """The largest physics timestep [s] <= ``model_timestep`` that divides ``control_dt``:
-    ``model_timestep`` itself when it does, ``control_dt`` when that is shorter, else
-    ``control_dt / ceil(control_dt / model_timestep)``."""
-    n = control_dt / model_timestep
-    return model_timestep if _whole(n) else control_dt / math.ceil(n)
+    return n
 
 
 class RobotGeometry:

@@ -31,8 +31,8 @@ from ...disturbances import Disturbance
 from ...mathops import SCALAR
 from ..base import Plant, RunFailure
 from ..inverse_map import DiffDrive, chained_to_unicycle, rate_limit, wheel_commands, wheel_velocity_inputs
-from ..mujoco_entry import RATE_COLUMNS, TRACTION_COLUMNS
 from . import model as mdl
+from .columns import RATE_COLUMNS, TRACTION_COLUMNS
 from .config import MujocoSpec
 from .maths import (
     chassis_pose,
@@ -95,12 +95,8 @@ class MujocoPlant(Plant):
         self.model = model if model is not None else mdl.build_model(cfg)
         self.timestep_note: str | None = None  # set when the model's timestep was adapted to dt
         if model is None and cfg.timestep is None:  # the model file's timestep, not the user's
-            h0 = float(self.model.opt.timestep)
-            h = mdl.compatible_timestep(h0, float(dt))
-            if h != h0:
-                self.model.opt.timestep = h  # a runtime option: the same as compiling with it
-                why = f"control_dt {dt:g} s is not a multiple of the model's {h0:g} s"
-                self.timestep_note = f"mujoco.timestep set to {h:g} s ({why})"
+            h, self.timestep_note = mdl.adapted_timestep(float(self.model.opt.timestep), float(dt))
+            self.model.opt.timestep = h  # a runtime option: the same as compiling with it
         self.data = d = mujoco.MjData(self.model)
         self.dt = float(dt)
         self.n_steps = int(n_steps)

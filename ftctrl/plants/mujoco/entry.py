@@ -1,36 +1,105 @@
 """The registry entry of the MuJoCo plant (``plant: mujoco``), without importing mujoco.
 
-Everything here is cheap; the package :mod:`ftctrl.plants.mujoco` (the only one that imports
-mujoco) is imported when a plant is built.
+Everything here is cheap; the modules of :mod:`ftctrl.plants.mujoco` that import mujoco are
+imported when a plant is built (or, for :func:`plan` with ``mujoco.timestep`` null, when the
+model is compiled once to read its timestep). The entry owns what every command needs of the
+plant: its section (``mujoco:``), its timing check at load, its plan (the physics timestep it
+will use, with a note when it chose one itself, and the physics steps per control step that
+count against ``--limit steps``), its columns, its note on a run that failed on a MuJoCo
+warning, and the robot a viewer draws.
 """
 
 from __future__ import annotations
 
 import os
+import re
 
-from ..config import ConfigError
-from . import PlantEntry, register
-
-# model parameters a batch holds per member (one compiled model each, or a per-simulation
-# geom_friction): members differing only in these share a batch
-PER_MEMBER_KEYS = ("friction", "payload_mass", "servo_kv", "torque_limit", "wheel_speed_limit", "impratio", "noise")
-
-
-def _whole(n: float) -> bool:
-    return abs(n - round(n)) <= 1e-9 * max(1.0, abs(n)) and round(n) >= 1
+from ...config import ConfigError
+from ...timing import whole_multiple
+from .. import PlantEntry, PlantPlan, register
+from .columns import COLUMNS, RATE_COLUMNS, TRACTION_COLUMNS, columns_of
+from .members import PER_MEMBER_KEYS
 
 
 def check(scn) -> None:
     """Timing, at load: a ``mujoco.timestep`` the user set must divide ``control_dt`` (a null one
     is chosen to fit when the model is built, with a note)."""
     h = scn.mujoco.timestep
-    if h is not None and not _whole(scn.control_dt / h):
+    if h is not None and whole_multiple(scn.control_dt, h) is None:
         raise ConfigError("control_dt", f"a whole multiple of the physics timestep {h:g} s (mujoco.timestep)", scn.control_dt)
+
+
+_MODEL_TIMESTEPS: dict[str, float] = {}  # the model file's timestep, by mujoco.model (one compile each)
+
+
+def _model_timestep(cfg) -> float:
+    from ...robots import resolve
+
+    _, variant = resolve(cfg.model)
+    given = (variant.settings.get("timestep") if variant is not None else None)
+    if given is not None:
+        return float(given)
+    if cfg.model not in _MODEL_TIMESTEPS:
+        from . import model as mdl
+
+        _MODEL_TIMESTEPS[cfg.model] = float(mdl.build_model(cfg).opt.timestep)
+    return _MODEL_TIMESTEPS[cfg.model]
+
+
+def plan(scn, plant=None) -> PlantPlan:
+    """The physics timestep a run of ``scn`` uses and its physics steps per control step: from
+    the built ``plant`` when given, else from the scenario (``mujoco.timestep``, or the model's,
+    adapted to ``control_dt`` as the plant adapts it: :func:`.timing.adapted_timestep`)."""
+    if plant is not None:
+        n, note = plant.n_sub, plant.timestep_note
+    elif scn.mujoco.timestep is not None:
+        n, note = whole_multiple(scn.control_dt, scn.mujoco.timestep) or 1, None
+    else:
+        from .timing import adapted_timestep
+
+        h, note = adapted_timestep(_model_timestep(scn.mujoco), scn.control_dt)
+        n = whole_multiple(scn.control_dt, h) or 1
+    return PlantPlan(steps_per_control=n, notes=(note,) if note else (), step_name="physics steps",
+                     cheaper="a larger mujoco.timestep")
+
+
+_WARN = re.compile(r"MuJoCo warning mjWARN_(\w+)")
+
+
+def failure_note(who: str, reason: str | None, t: float | None) -> str | None:
+    """ftctrl's line for a run that failed on a MuJoCo warning (MuJoCo's own message is not
+    printed: :mod:`ftctrl.plants.mujoco.model` installs a handler), or ``None`` for other runs."""
+    m = _WARN.match(reason or "")
+    if m is None:
+        return None
+    kind = m.group(1)
+    what = f"an unstable simulation ({kind[3:]})" if kind.startswith("BAD") else f"warning {kind}"
+    at = f" at t={t:.4g} s" if t is not None else ""
+    return f"note: {who}: MuJoCo reported {what}{at}; counted as a failed run"
+
+
+def shape(scn, plant=None, running: bool = True) -> dict | None:
+    """What a viewer draws of the robot (:func:`robot_shape`): from the built ``plant``, else
+    from the scenario's model when the plant runs, else (another plant runs the scenario) only
+    when ``mujoco.model`` names a robot other than the default, so an ideal run is drawn as the
+    scenario's own robot."""
+    from .config import DEFAULT_MODEL
+
+    if plant is not None:
+        return shape_of(plant.geo)
+    if not running and scn.mujoco.model == DEFAULT_MODEL:
+        return None
+    try:
+        return robot_shape(scn)
+    except ConfigError:
+        if running:
+            raise
+        return None
 
 
 def build(scn, coordinates: str = "chained"):
     """The MuJoCo plant of one run, built (model compiled, robot settled) and so checked."""
-    from .mujoco.plant import MujocoPlant
+    from .plant import MujocoPlant
 
     plant = MujocoPlant(
         scn.mujoco,
@@ -56,7 +125,7 @@ def build_batch(scn, initials, dists, members=None, coordinates: str = "chained"
     their disturbance and in :data:`PER_MEMBER_KEYS` (each member then on its own model). ``full_log``:
     every column of a single run's time series per row (for ``loop.simulate_batch``).
     """
-    from .mujoco.batch import MujocoPlantBatch
+    from .batch import MujocoPlantBatch
 
     n = nthread if nthread > 0 else (os.cpu_count() or 1)
     initials = list(initials)
@@ -97,8 +166,8 @@ def robot_parameters(scn) -> dict[str, float]:
     ``torque_limit`` [N m], and the servos' first-order time constants of the body speeds,
     ``servo_lag_v = m_eff / b_v`` and ``servo_lag_omega = I_eff / b_w`` [s] (the linearised body
     dynamics against velocity servos, ``m_eff dv/dt = -b_v (v - v_cmd)``: models/warehouse_amr/README.md)."""
-    from .mujoco import model as mdl
-    from .mujoco.wrench import ServoInverse
+    from . import model as mdl
+    from .wrench import ServoInverse
 
     cfg = scn.mujoco
     m = mdl.build_model(cfg)
@@ -113,7 +182,7 @@ def robot_parameters(scn) -> dict[str, float]:
 def robot_shape(scn) -> dict:
     """What a viewer draws of the scenario's robot, from its compiled model: ``radius``, ``track``,
     ``wheel_width`` and, where the chassis has a box geom, ``chassis_center`` and ``chassis_half`` [m]."""
-    from .mujoco import model as mdl
+    from . import model as mdl
 
     m = mdl.build_model(scn.mujoco)
     geo = mdl.RobotGeometry(m, scn.mujoco)
@@ -141,13 +210,13 @@ def robot_envelope(mujoco_data) -> dict[str, float]:
     Raises :class:`ConfigError` naming the ``mujoco.*`` key of a bad section."""
     import json
 
-    from ..config import convert
-    from .mujoco.config import MujocoSpec
+    from ...config import convert
+    from .config import MujocoSpec
 
     cfg = convert(MujocoSpec, dict(mujoco_data or {}), "mujoco")
     key = json.dumps([cfg.model, str(cfg.robot), cfg.wheel_speed_limit], sort_keys=True, default=str)
     if key not in _ENVELOPES:
-        from .mujoco import model as mdl
+        from . import model as mdl
 
         m = mdl.build_model(cfg)
         geo = mdl.RobotGeometry(m, mdl.with_variant(cfg))
@@ -170,22 +239,30 @@ def batch_key(data: dict) -> dict:
     return {**data, "mujoco": m}
 
 
-COLUMNS = ("x", "y", "theta", "v", "omega", "wheel_vel_l", "wheel_vel_r", "torque_l", "torque_r", "slip_lateral",
-           "slip_long_l", "slip_long_r", "v_cmd", "omega_cmd", "wheel_cmd_l", "wheel_cmd_r", "saturated", "wheel_pos_l",
-           "wheel_pos_r", "D0", "D1")
+def robots_text() -> str:
+    """``ftctrl list``'s robots: each bundled robot and variant with its key numbers, read from its
+    compiled model (:func:`.model.robot_summary`)."""
+    from ... import robots
+    from ...tables import text_table
+    from . import model as mdl
+    from .config import MujocoSpec
 
-TRACTION_COLUMNS = ("traction_force_ratio", "traction_torque_ratio")  # runs with forces
-RATE_COLUMNS = ("rate_limited",)  # mujoco.rate_limit on
-
-
-def columns_of(scn) -> tuple[str, ...]:
-    """The time-series columns of a run of ``scn``: :data:`COLUMNS`, the traction ratios where the
-    disturbance is a wrench (``servo_inverse``, a disturbance with terms) or raw forces are applied,
-    the rate limit's flag where it is on."""
-    m = scn.mujoco
-    d = scn.disturbance.build().bounds()
-    wrench = (m.disturbance_mapping == "servo_inverse" and any(b > 0 for b in d)) or bool(m.forces)
-    return COLUMNS + (TRACTION_COLUMNS if wrench else ()) + (RATE_COLUMNS if m.rate_limit.mode != "off" else ())
+    rows, bad = [], []
+    for name in robots.bundled():
+        for label in [name] + [f"{name}:{v}" for v in robots.variants(name)]:
+            try:
+                k = mdl.robot_summary(MujocoSpec(model=label))
+            except ConfigError as err:
+                bad.append(f"  {label} INVALID: {err}")
+                continue
+            rows.append([label, f"{k['mass']:.4g} kg", f"{k['wheel_radius']:.4g} m", f"{k['track']:.4g} m",
+                         f"{k['wheel_speed_limit']:.4g} rad/s", f"{k['v_max']:.3g} m/s", f"{k['omega_max']:.3g} rad/s",
+                         f"{k['torque_limit']:.3g} N m", f"{k['kv']:.4g} N m s"])
+    table = text_table(["robot", "mass", "wheel radius", "track", "wheel speed limit", "speed limit", "yaw limit",
+                        "torque limit", "servo kv"], rows)
+    lines = ["robots (mujoco.model: NAME or NAME:VARIANT; numbers from the compiled model):"]
+    lines += ["  " + ln.rstrip() for ln in table.splitlines()] + bad
+    return "\n".join(lines)
 
 
 ENTRY = register(
@@ -198,9 +275,14 @@ ENTRY = register(
         batchable=batchable,
         batch_key=batch_key,
         check=check,
+        plan=plan,
         columns=COLUMNS,
-        meta={"bytes_per_value": 48, "columns_of": columns_of},  # time-series memory per logged value (ftctrl.limits)
+        columns_of=columns_of,
+        bytes_per_value=48,  # time-series memory per logged value (ftctrl.limits)
+        failure_note=failure_note,
+        shape=shape,
+        listing=robots_text,
     )
 )
 
-__all__ = ["ENTRY", "PER_MEMBER_KEYS", "contiguous_groups"]
+__all__ = ["COLUMNS", "ENTRY", "PER_MEMBER_KEYS", "RATE_COLUMNS", "TRACTION_COLUMNS", "contiguous_groups", "plan"]
