@@ -25,7 +25,8 @@ from . import controllers
 from . import limits as limits_mod
 from .config import ConfigError, convert, param, path_keys, to_plain, unknown_key
 from .disturbances import PRESETS, Disturbance, Term
-from .plants.physics_config import MujocoSpec
+from .plants.mujoco.config import MujocoSpec
+from .timing import whole_multiple
 
 SCHEMA_VERSION = 1
 
@@ -276,7 +277,7 @@ class Scenario:
             if entry.check is not None:
                 entry.check(self)
         n = self.duration / self.control_dt
-        if abs(n - round(n)) > 1e-9 * max(1.0, n) or round(n) < 1:
+        if whole_multiple(self.duration, self.control_dt) is None:
             raise ConfigError("duration", f"a whole multiple of control_dt = {self.control_dt:g} ({self.duration:g} s is "
                               f"{n:.6g} steps)", self.duration)
 

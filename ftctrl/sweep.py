@@ -25,7 +25,7 @@ per run and plant: run id, axis values, scenario hash, status, failure, every me
 state; rewritten atomically) and ``sweep.json`` (the sweep, its expansion, versions and plugins).
 
 Runs on one plant that differ only in their initial pose, disturbance and (MuJoCo) the model
-parameters of ``ftctrl.plants.physics.PER_MEMBER_KEYS`` are batched (at most ``batch`` members):
+parameters of ``ftctrl.plants.mujoco.members.RULES`` are batched (at most ``batch`` members):
 on the ideal plant one vectorised loop, on the MuJoCo plant ``mujoco.batch.Batch`` with a model
 per member (not with raw ``mujoco.forces``), metrics streamed without a full log; all others
 (``plant: both``, ``timeseries: true``) run one by one.
@@ -381,7 +381,7 @@ def _short(labels: dict) -> str:
 def plan(sweep: Sweep, todo: list[RunSpec]) -> list[list[RunSpec]]:
     """Group runs into tasks. Batchable runs on one plant that differ only in what a batch can
     hold per member (initial pose, disturbance; on the MuJoCo plant also the model parameters
-    in ``PER_MEMBER_KEYS``) share a batch of at most ``sweep.batch`` members."""
+    in ``ftctrl.plants.mujoco.members.RULES``) share a batch of at most ``sweep.batch`` members."""
     from . import runner
 
     groups: dict[str, list[RunSpec]] = {}

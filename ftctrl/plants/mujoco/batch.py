@@ -5,16 +5,14 @@ arrays), for sweeps. The per-step maths is the single plant's (:mod:`.maths`, :m
 
 from __future__ import annotations
 
-import dataclasses
-
 import mujoco
 import numpy as np
 
 from ...config import ConfigError
 from ...mathops import ARRAY
 from ..inverse_map import DiffDrive, chained_to_unicycle, rate_limit, wheel_commands, wheel_velocity_inputs
+from . import members
 from . import model as mdl
-from .config import MujocoSpec, SensorNoise
 from .maths import (
     chassis_pose,
     disturbance_singularity_reason,
@@ -26,16 +24,9 @@ from .maths import (
     traction_ratios,
     warning_reason,
 )
-from .members import PER_MEMBER_KEYS
 from .plant import MujocoPlant
 from .sensors import GZ, POS_L, POS_R, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY, sensor_index
 from .wrench import Traction, nominal_demand, sample_wrench, servo_inverse, traction_of
-
-
-def _without_per_member(cfg: MujocoSpec) -> MujocoSpec:
-    """``cfg`` with the :data:`PER_MEMBER_KEYS` blanked (payload kept as present or not)."""
-    return dataclasses.replace(cfg, friction=None, servo_kv=None, torque_limit=None, wheel_speed_limit=None, impratio=None,
-                               noise=SensorNoise(), payload_mass=1.0 if cfg.payload_mass > 0 else 0.0)
 
 
 class MujocoPlantBatch:
@@ -44,7 +35,7 @@ class MujocoPlantBatch:
 
     Same arguments as :class:`~.plant.MujocoPlant`, with ``initial`` three arrays of shape
     (batch,), and ``nthread`` threads (0: all CPUs). ``cfg`` and ``disturbance`` may be one for
-    all members or a list, one per member: members then differ in the :data:`PER_MEMBER_KEYS`
+    all members or a list, one per member: members then differ in the :data:`~.members.RULES`
     model parameters (each runs on its own compiled model, ``Batch.set_models``) and in their
     disturbance; every other ``mujoco:`` setting must be equal (ValueError otherwise). ``step``
     returns the new chained state and a mask of the members that failed this step (as
@@ -78,15 +69,16 @@ class MujocoPlantBatch:
             raise ValueError(f"{B} members but {len(cfgs)} mujoco configs and {len(dists)} disturbances")
         if any(c.forces for c in cfgs):
             raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
-        shared = _without_per_member(cfgs[0])
-        for c in cfgs[1:]:
-            if _without_per_member(c) != shared:
-                raise ValueError(f"batch members differ in mujoco: keys other than {', '.join(PER_MEMBER_KEYS)}")
-        # members that differ only in wheel friction share one model and get their friction as a
-        # per-simulation field (Batch.expand: no model copies); others get a model each
+        if len({members.shared(c) for c in cfgs}) > 1:
+            bad = members.differs(cfgs) or [k for k, r in members.RULES.items() if r.keep]
+            raise ValueError(f"batch members differ in mujoco.{', mujoco.'.join(bad)}: a batch holds per member only "
+                             f"{', '.join(members.RULES)} (ftctrl.plants.mujoco.members.RULES)")
+        # members that differ only in a per-simulation field (members.RULES, how "field": the
+        # wheel friction) share one model and get it per simulation (Batch.expand: no model copies);
+        # others get a model each
         friction = None
-        only_friction = len({dataclasses.replace(c, friction=None) for c in cfgs}) == 1
-        if len(set(cfgs)) > 1 and all(c.friction is not None for c in cfgs) and only_friction:
+        only_friction = set(members.varying(cfgs)) == {"friction"} and not members.differs(cfgs)
+        if all(c.friction is not None for c in cfgs) and only_friction:
             friction = np.array([c.friction for c in cfgs])
             cfgs = [cfgs[0]] * B
         protos: dict = {}  # one plant (compiled model) per distinct config

@@ -17,8 +17,8 @@ import re
 from ...config import ConfigError
 from ...timing import whole_multiple
 from .. import PlantEntry, PlantPlan, register
+from . import members
 from .columns import COLUMNS, RATE_COLUMNS, TRACTION_COLUMNS, columns_of
-from .members import PER_MEMBER_KEYS
 
 
 def check(scn) -> None:
@@ -122,7 +122,7 @@ def build_batch(scn, initials, dists, members=None, coordinates: str = "chained"
     ``mujoco.batch`` releases the GIL while it steps, so one group's controller (Python, numpy)
     runs while the other groups' physics steps; one ``Batch`` with C threads instead leaves every
     core idle while the controller runs. ``members``: one scenario per pose, which may differ in
-    their disturbance and in :data:`PER_MEMBER_KEYS` (each member then on its own model). ``full_log``:
+    their disturbance and in the keys of :data:`.members.RULES`. ``full_log``:
     every column of a single run's time series per row (for ``loop.simulate_batch``).
     """
     from .batch import MujocoPlantBatch
@@ -230,13 +230,10 @@ def batchable(scn) -> bool:
 
 
 def batch_key(data: dict) -> dict:
-    """What the members of one batch share: the ``mujoco:`` section without the per-member keys
-    (a payload adds a geom, so present and absent payloads never share a batch)."""
-    m = dict(data.get("mujoco") or {})
-    for k in PER_MEMBER_KEYS:
-        m.pop(k, None)
-    m["payload"] = bool((data.get("mujoco") or {}).get("payload_mass", 0.0))
-    return {**data, "mujoco": m}
+    """What the members of one batch share: the ``mujoco:`` section without what a member may
+    vary (:data:`.members.RULES`; a payload adds a geom, so present and absent payloads never
+    share a batch)."""
+    return {**data, "mujoco": members.shared_data(data.get("mujoco"))}
 
 
 def robots_text() -> str:
@@ -285,4 +282,4 @@ ENTRY = register(
     )
 )
 
-__all__ = ["COLUMNS", "ENTRY", "PER_MEMBER_KEYS", "RATE_COLUMNS", "TRACTION_COLUMNS", "contiguous_groups", "plan"]
+__all__ = ["COLUMNS", "ENTRY", "RATE_COLUMNS", "TRACTION_COLUMNS", "contiguous_groups", "plan"]
