@@ -45,7 +45,7 @@ sets = ["--set", "duration=120", "--set", f"control_dt={dt}", "--set", "plant=mu
 scn = scenario.load(path, [s for s in sets if s != "--set"])
 model_path = scn.mujoco.model
 try:
-    from ftctrl.plants.physics import resolve_model_path
+    from ftctrl.plants.mujoco.model import resolve_model_path
     model_path = str(resolve_model_path(model_path))
 except Exception:
     pass

@@ -51,8 +51,8 @@ sys.path.insert(0, str(ROOT))
 from ftctrl import loop  # noqa: E402
 from ftctrl.controllers.base import Controller  # noqa: E402
 from ftctrl.disturbances import Disturbance, Sin  # noqa: E402
-from ftctrl.plants.physics import MujocoPlant  # noqa: E402
-from ftctrl.plants.physics_config import MujocoSpec  # noqa: E402
+from ftctrl.plants.mujoco.config import MujocoSpec  # noqa: E402
+from ftctrl.plants.mujoco.plant import MujocoPlant  # noqa: E402
 
 ROBOT = "warehouse_amr"
 SCENE = ROOT / "models" / ROBOT / "scene.xml"

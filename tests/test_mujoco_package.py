@@ -17,11 +17,11 @@ from ftctrl.loop import simulate
 from ftctrl.mathops import ARRAY, SCALAR
 from ftctrl.plants.inverse_map import DiffDrive, chained_to_unicycle, wheel_commands
 from ftctrl.plants.mujoco import maths
+from ftctrl.plants.mujoco.config import Force, MujocoSpec, RobotNames
 from ftctrl.plants.mujoco.model import build_model
+from ftctrl.plants.mujoco.plant import MujocoPlant
 from ftctrl.plants.mujoco.sensors import SENSORS, find_sensors, sensor_index
 from ftctrl.plants.mujoco.wrench import servo_inverse
-from ftctrl.plants.physics import MujocoPlant
-from ftctrl.plants.physics_config import Force, MujocoSpec, RobotNames
 
 ROOT = Path(__file__).resolve().parents[1]
 AMR = ROOT / "models" / "warehouse_amr"

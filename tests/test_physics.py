@@ -15,8 +15,9 @@ from ftctrl.config import ConfigError
 from ftctrl.disturbances import PRESETS, Constant, Disturbance, Sin
 from ftctrl.loop import simulate
 from ftctrl.plants.ideal import IdealPlant
-from ftctrl.plants.physics import MujocoPlant, build_model
-from ftctrl.plants.physics_config import Force, MujocoSpec, RobotNames
+from ftctrl.plants.mujoco.config import Force, MujocoSpec, RobotNames
+from ftctrl.plants.mujoco.model import build_model
+from ftctrl.plants.mujoco.plant import MujocoPlant
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = sorted(ROOT.glob("models/**/scene.xml"))
@@ -256,7 +257,7 @@ def test_batched_physics_per_member_models_and_disturbances_equal_single_runs():
 
 
 def test_batch_refuses_members_whose_models_differ_in_layout():
-    from ftctrl.plants.physics import MujocoPlantBatch
+    from ftctrl.plants.mujoco.batch import MujocoPlantBatch
 
     a = MujocoSpec(payload_mass=0.0)
     b = MujocoSpec(payload_mass=5.0)  # adds a geom

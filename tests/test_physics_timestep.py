@@ -15,7 +15,7 @@ NOTE = "note: mujoco.timestep set to 0.0001 s (control_dt 0.0001 s is not a mult
     [(1e-3, 1e-4, 1e-4), (1e-3, 2e-3, 1e-3), (1e-3, 1e-3, 1e-3), (1e-3, 2.5e-3, 2.5e-3 / 3), (2e-3, 3e-3, 1.5e-3)],
 )
 def test_compatible_timestep_is_the_largest_divisor_at_most_the_models(model_dt, control_dt, expected):
-    from ftctrl.plants.physics import compatible_timestep
+    from ftctrl.plants.mujoco.timing import compatible_timestep
 
     h = compatible_timestep(model_dt, control_dt)
     assert h == pytest.approx(expected, rel=1e-12) and h <= model_dt * (1 + 1e-12)

@@ -12,7 +12,7 @@ does not: scenarios load without it). Its modules:
   wheel commands are :mod:`ftctrl.plants.inverse_map`'s;
 - ``wrench``: D0, D1 as a chassis force and yaw torque (``servo_inverse``), raw ``forces``;
 - ``plant``: :class:`~.plant.MujocoPlant`, one robot; ``batch``: :class:`~.batch.MujocoPlantBatch`,
-  many robots in ``mujoco.batch.Batch``.
-
-:mod:`ftctrl.plants.physics` re-exports the classes and functions under their old names.
+  many robots in ``mujoco.batch.Batch``;
+- ``entry``: the registry entry (no MuJoCo import), with ``columns``, ``members`` (what a
+  batch member may vary: one rule table) and ``timing`` (the timestep against control_dt).
 """
