@@ -305,13 +305,14 @@ def keys_text(markdown: bool = False) -> str:
         out.append(table(["key", "type", "default", "doc"], [list(r) for r in describe(cls)]))
     from . import sweep as sweep_mod
 
-    sections = (("sweep files (ftctrl sweep FILE)", sweep_mod.SweepSpec), ("sweep axes (entries of axes:)", sweep_mod.Axis),
+    sections = (("sweep files (ftctrl sweep FILE)", sweep_mod.SweepSpec), ("sweep axes (entries of axes:)", sweep_mod.axis_rows),
                 ("random axis", sweep_mod.RandomAxis), ("initial axis", sweep_mod.InitialAxis),
                 ("distributions of a random axis", sweep_mod.Distribution))
     for title, cls in sections:
         out.append("")
         out += [f"## {title}", ""] if markdown else [title]
-        out.append(table(["key", "type", "default", "doc"], [list(r) for r in describe(cls)]))
+        rows = cls() if cls is sweep_mod.axis_rows else describe(cls)
+        out.append(table(["key", "type", "default", "doc"], [list(r) for r in rows]))
     return "\n".join(out) + "\n"
 
 

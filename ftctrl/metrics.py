@@ -27,6 +27,7 @@ import numpy as np
 
 from . import theory
 from .loop import Trajectory
+from .registration import Registry
 
 
 def settling_time(t: np.ndarray, e: np.ndarray, tol: float) -> float | None:
@@ -548,15 +549,29 @@ class FinalWindow(Accumulator):
         return {"final_window_error": float(max(self.peak[b], fe))}
 
 
-ACCUMULATORS: list[type[Accumulator]] = [Settling, SigmaReaching, IntegralErrors, InputEffort, Duration, Physics, Saturation,
-                                          FixedTime, Traction, RateLimited, BodyInputs, FinalWindow]
+_ACCUMULATORS = Registry("metric", "@metrics.register(replace=True)")
+for _cls in (Settling, SigmaReaching, IntegralErrors, InputEffort, Duration, Physics, Saturation, FixedTime, Traction,
+             RateLimited, BodyInputs, FinalWindow):
+    _ACCUMULATORS.add(_cls.__name__, _cls)
 
 
-def register(cls: type[Accumulator]) -> type[Accumulator]:
-    """Class decorator: every run whose columns satisfy ``cls.needs`` gets ``cls``'s keys."""
-    if cls not in ACCUMULATORS:
-        ACCUMULATORS.append(cls)
-    return cls
+def register(cls: type[Accumulator] | None = None, *, replace: bool = False):
+    """Class decorator: every run whose columns satisfy ``cls.needs`` gets ``cls``'s keys.
+
+    Registered by class name; ``@register`` refuses a name another class holds
+    (:class:`~ftctrl.registration.NameClash`), ``@register(replace=True)`` overrides it."""
+    if cls is None:
+        return lambda c: register(c, replace=replace)
+    return _ACCUMULATORS.add(cls.__name__, cls, replace)
+
+
+def unregister(name: str) -> None:
+    _ACCUMULATORS.remove(name)
+
+
+def accumulators() -> list[type[Accumulator]]:
+    """The registered accumulators, in order of registration (the built-ins first)."""
+    return list(_ACCUMULATORS.loaded().values())
 
 
 class BatchMetrics:
@@ -574,7 +589,7 @@ class BatchMetrics:
         self.ctx = Context(batch, tuple(names), dt, n_steps, tolerance, sigma_tolerance, controller, d_bounds, constants)
         self.B = batch
         self.col = self.ctx.col
-        self.accs = [cls(self.ctx) for cls in ACCUMULATORS if cls.applies(self.ctx)]
+        self.accs = [cls(self.ctx) for cls in accumulators() if cls.applies(self.ctx)]
         self.rows = np.zeros(batch, dtype=np.int64)
         coords = getattr(controller, "coordinates", "chained")
         self.state_names = tuple(controller.state_names) if controller is not None else ("z0", "z1", "z2")

@@ -40,15 +40,16 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from . import limits as limits_mod
 from . import outputs, plants
 from . import scenario as scenario_mod
-from .config import ConfigError, convert, convert_value, param
+from .config import ConfigError, convert, convert_value, param, to_plain
 from .progress import Progress
+from .registration import Registry
 from .scenario import PlantList
 
 
@@ -140,10 +141,100 @@ class Distribution:
         return rng.normal(*self.normal, n).tolist()
 
 
+_AXES = Registry("sweep axis type", "@sweep.register_axis(replace=True)")
+
+
+def register_axis(cls: type | None = None, *, replace: bool = False):
+    """Class decorator: make ``cls`` usable as ``{cls.kind: ...}`` in a sweep's ``axes:``.
+
+    ``cls`` is converted from the value of that key (a dataclass, or one with its own
+    ``_from_mapping``) and gives ``size`` (how many values, without expanding them) and
+    ``values()`` (``[(overrides, labels), ...]``). ``@register_axis`` refuses a kind another class
+    holds (:class:`~ftctrl.registration.NameClash`); ``replace=True`` overrides it."""
+    if cls is None:
+        return lambda c: register_axis(c, replace=replace)
+    if not getattr(cls, "kind", ""):
+        raise ValueError(f"{cls.__name__} needs a non-empty class attribute 'kind' (and a one-line 'doc' for ftctrl keys)")
+    return _AXES.add(cls.kind, cls, replace)
+
+
+def axis_types() -> dict[str, type]:
+    return _AXES.loaded()
+
+
+@register_axis
+@dataclass(frozen=True)
+class GridAxis:
+    """``grid:``: dotted key -> list of values; the runs are their product."""
+
+    kind: ClassVar[str] = "grid"
+    doc: ClassVar[str] = "dotted key -> list of values (their product)"
+    keys: dict[str, tuple[Any, ...]] = field(default_factory=dict)
+
+    @classmethod
+    def _from_mapping(cls, data: Any, key: str) -> GridAxis:
+        keys = convert_value(dict[str, tuple[Any, ...]], data, key)
+        if not keys:
+            raise ConfigError(key, "a non-empty mapping of dotted keys to lists of values", {})
+        for k, v in keys.items():
+            if not v:
+                raise ConfigError(f"{key}.{k}", "a non-empty list of values", [])
+        return cls(keys)
+
+    @classmethod
+    def _type_text(cls) -> str:
+        return "dotted key -> list of values"
+
+    def _to_mapping(self):
+        return {k: list(v) for k, v in self.keys.items()}
+
+    @property
+    def size(self) -> int:
+        return math.prod(len(v) for v in self.keys.values())
+
+    def values(self) -> list[tuple[dict, dict]]:
+        names = list(self.keys)
+        return [(dict(zip(names, combo)), dict(zip(names, combo))) for combo in itertools.product(*self.keys.values())]
+
+
+@register_axis
+@dataclass(frozen=True)
+class ListAxis:
+    """``list:``: a list of ``{dotted key: value}`` mappings, one run each."""
+
+    kind: ClassVar[str] = "list"
+    doc: ClassVar[str] = "list of {dotted key: value}, one run each"
+    items: tuple[dict[str, Any], ...] = ()
+
+    @classmethod
+    def _from_mapping(cls, data: Any, key: str) -> ListAxis:
+        items = convert_value(tuple[dict[str, Any], ...], data, key)
+        if not items:
+            raise ConfigError(key, "a non-empty list of mappings (dotted key: value)", [])
+        return cls(items)
+
+    @classmethod
+    def _type_text(cls) -> str:
+        return "list of {dotted key: value}"
+
+    def _to_mapping(self):
+        return [dict(x) for x in self.items]
+
+    @property
+    def size(self) -> int:
+        return len(self.items)
+
+    def values(self) -> list[tuple[dict, dict]]:
+        return [(dict(x), dict(x)) for x in self.items]
+
+
+@register_axis
 @dataclass(frozen=True)
 class RandomAxis:
     """``random:``: ``n`` seeded draws of every key, each from its own distribution."""
 
+    kind: ClassVar[str] = "random"
+    doc: ClassVar[str] = "seeded random draws (random axis, below)"
     n: int = param(doc="number of draws", ge=1)
     keys: dict[str, Distribution] = param(doc="dotted scenario key -> distribution")
     seed: int = param(0, "seed of numpy.random.default_rng", ge=0)
@@ -151,6 +242,15 @@ class RandomAxis:
     def __post_init__(self):
         if not self.keys:
             raise ConfigError("keys", "a non-empty mapping of dotted keys to distributions", {})
+
+    @property
+    def size(self) -> int:
+        return self.n
+
+    def values(self) -> list[tuple[dict, dict]]:
+        rng = np.random.default_rng(self.seed)
+        draws = {k: dist.draw(rng, self.n) for k, dist in self.keys.items()}
+        return [({k: draws[k][j] for k in draws}, {k: draws[k][j] for k in draws}) for j in range(self.n)]
 
 
 @dataclass(frozen=True)
@@ -192,10 +292,14 @@ class Radius:
         return list(self.values)
 
 
+@register_axis
 @dataclass(frozen=True)
 class InitialAxis:
     """``initial:``: the robot at radius r in ``directions`` seeded random directions, theta
     uniform in ``theta``; rows labelled ``initial.radius`` / ``initial.direction``."""
+
+    kind: ClassVar[str] = "initial"
+    doc: ClassVar[str] = "initial poses at radii in seeded directions (initial axis, below)"
 
     radius: Radius = param(doc="radii [m]: a list, or {logspace: [e0, e1, n]}")
     directions: int = param(1, "directions per radius", ge=1)
@@ -207,65 +311,67 @@ class InitialAxis:
         if not all(-math.pi < v <= math.pi for v in self.theta):
             raise ConfigError("theta", "[lo, hi] inside (-pi, pi]", list(self.theta))
 
+    @property
+    def size(self) -> int:
+        return self.radius.count * self.directions
+
+    def values(self) -> list[tuple[dict, dict]]:
+        rng = np.random.default_rng(self.seed)
+        phis = rng.uniform(-math.pi, math.pi, self.directions)
+        ths = rng.uniform(float(self.theta[0]), float(self.theta[1]), self.directions)
+        out = []
+        for r in self.radius.radii():
+            for j in range(self.directions):
+                ov = {"initial.x": r * math.cos(phis[j]), "initial.y": r * math.sin(phis[j]), "initial.theta": float(ths[j])}
+                out.append((ov, {"initial.radius": r, "initial.direction": j}))
+        return out
+
 
 @dataclass(frozen=True)
 class Axis:
-    """One axis of a sweep: exactly one of ``grid`` (the product of lists per dotted key),
-    ``list`` (mappings of dotted keys), ``random``, ``initial``."""
+    """One axis of a sweep: a mapping with exactly one key, a registered axis type
+    (:func:`register_axis`: ``grid``, ``list``, ``random``, ``initial`` built in)."""
 
-    grid: dict[str, tuple[Any, ...]] | None = param(None, "dotted key -> list of values (their product)")
-    list: tuple[dict[str, Any], ...] | None = param(None, "list of {dotted key: value}")
-    random: RandomAxis | None = param(None, "seeded random draws")
-    initial: InitialAxis | None = param(None, "initial poses at radii in seeded directions")
+    spec: Any = None
 
-    def __post_init__(self):
-        kind = _one_of(self, "", ("grid", "list", "random", "initial"))
-        if kind == "grid":
-            if not self.grid:
-                raise ConfigError("grid", "a non-empty mapping of dotted keys to lists of values", {})
-            for k, v in self.grid.items():
-                if not v:
-                    raise ConfigError(f"grid.{k}", "a non-empty list of values", [])
-        if kind == "list" and not self.list:
-            raise ConfigError("list", "a non-empty list of mappings (dotted key: value)", [])
+    @classmethod
+    def _from_mapping(cls, data: Any, key: str) -> Axis:
+        kinds = list(_AXES.loaded())  # in order of registration (the built-ins first)
+        if not isinstance(data, dict) or len(data) != 1 or next(iter(data)) not in _AXES:
+            given = {k: data[k] for k in data if k in kinds} if isinstance(data, dict) else data
+            raise ConfigError(key, "a mapping with exactly one of " + ", ".join(kinds), given)
+        ((kind, value),) = data.items()
+        return cls(convert(_AXES.get(kind), value, f"{key}.{kind}" if key else kind))
+
+    @classmethod
+    def _type_text(cls) -> str:
+        return "a mapping with one axis type"
+
+    def _to_mapping(self):
+        return {self.kind: to_plain(self.spec)}
 
     @property
     def kind(self) -> str:
-        return next(n for n in ("grid", "list", "random", "initial") if getattr(self, n) is not None)
+        return self.spec.kind
 
     @property
     def size(self) -> int:
         """How many values the axis gives, without expanding it."""
-        if self.grid is not None:
-            return math.prod(len(v) for v in self.grid.values())
-        if self.list is not None:
-            return len(self.list)
-        if self.random is not None:
-            return self.random.n
-        return self.initial.radius.count * self.initial.directions
+        return self.spec.size
 
     def values(self) -> list[tuple[dict, dict]]:
         """``[(overrides, labels), ...]``."""
-        if self.grid is not None:
-            names = list(self.grid)
-            return [(dict(zip(names, combo)), dict(zip(names, combo))) for combo in itertools.product(*self.grid.values())]
-        if self.list is not None:
-            return [(dict(x), dict(x)) for x in self.list]
-        if self.random is not None:
-            ra = self.random
-            rng = np.random.default_rng(ra.seed)
-            draws = {k: dist.draw(rng, ra.n) for k, dist in ra.keys.items()}
-            return [({k: draws[k][j] for k in draws}, {k: draws[k][j] for k in draws}) for j in range(ra.n)]
-        ini = self.initial
-        rng = np.random.default_rng(ini.seed)
-        phis = rng.uniform(-math.pi, math.pi, ini.directions)
-        ths = rng.uniform(float(ini.theta[0]), float(ini.theta[1]), ini.directions)
-        out = []
-        for r in ini.radius.radii():
-            for j in range(ini.directions):
-                ov = {"initial.x": r * math.cos(phis[j]), "initial.y": r * math.sin(phis[j]), "initial.theta": float(ths[j])}
-                out.append((ov, {"initial.radius": r, "initial.direction": j}))
-        return out
+        return self.spec.values()
+
+
+def axis_rows() -> list[tuple[str, str, str, str]]:
+    """``ftctrl keys``'s rows for the axis types (key, type, default, doc)."""
+    rows = []
+    for kind, cls in _AXES.loaded().items():
+        own = getattr(cls, "_type_text", None)
+        rows.append((kind, own() if own is not None and "_type_text" in vars(cls) else "mapping", "",
+                     getattr(cls, "doc", "") or (cls.__doc__ or "").strip().splitlines()[0]))
+    return rows
 
 
 @dataclass(frozen=True)

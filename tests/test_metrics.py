@@ -166,4 +166,4 @@ def test_a_registered_accumulator_reaches_every_run(short_scenario):
         f = r.trajectory.final
         assert r.metrics["final_distance"] == pytest.approx(math.hypot(f["x"], f["y"]))
     finally:
-        metrics.ACCUMULATORS.remove(FinalDistance)
+        metrics.unregister("FinalDistance")

@@ -42,11 +42,11 @@ def readme_code() -> str:
 @pytest.fixture(autouse=True)
 def isolated(monkeypatch):
     """Plugins loaded in-process by a test do not leak into the registry of the other tests."""
-    monkeypatch.setattr(controllers, "_REGISTRY", dict(controllers._REGISTRY))
-    monkeypatch.setattr(terms, "_TERMS", dict(terms._TERMS))
+    monkeypatch.setattr(controllers, "_REGISTRY", controllers._REGISTRY.copy())
+    monkeypatch.setattr(terms, "_TERMS", terms._TERMS.copy())
     for name in plants.names():  # the built-ins registered first: registered in the copy, they would go with it
         plants.get(name)
-    monkeypatch.setattr(plants, "_REGISTRY", dict(plants._REGISTRY))
+    monkeypatch.setattr(plants, "_REGISTRY", plants._REGISTRY.copy())
     monkeypatch.setattr(plugins, "_loaded", {})
     monkeypatch.setattr(plugins, "_info", {}, raising=False)
     before = set(sys.modules)

@@ -13,10 +13,10 @@ Registered controllers (``controller.name`` in a scenario):
 
 from __future__ import annotations
 
-from ..registration import check as _check_clash
+from ..registration import Registry
 from .base import Controller, RobotScaled
 
-_REGISTRY: dict[str, type[Controller]] = {}
+_REGISTRY = Registry("controller", "@controllers.register(replace=True)")
 
 
 def register(cls: type[Controller] | None = None, *, replace: bool = False):
@@ -34,21 +34,19 @@ def register(cls: type[Controller] | None = None, *, replace: bool = False):
         raise ValueError(f"{cls.__name__}.default_preset {cls.default_preset!r} is not one of its presets")
     if isinstance(cls.presets[cls.default_preset], RobotScaled):
         raise ValueError(f"{cls.__name__}.default_preset {cls.default_preset!r} must not be scaled from a robot")
-    _check_clash("controller", cls.name, _REGISTRY, cls, replace, "@controllers.register(replace=True)")
-    _REGISTRY[cls.name] = cls
-    return cls
+    return _REGISTRY.add(cls.name, cls, replace)
 
 
 def unregister(name: str) -> None:
-    _REGISTRY.pop(name, None)
+    _REGISTRY.remove(name)
 
 
 def get(name: str) -> type[Controller]:
-    return _REGISTRY[name]
+    return _REGISTRY.get(name)
 
 
 def names() -> list[str]:
-    return sorted(_REGISTRY)
+    return sorted(_REGISTRY.names())
 
 
 from . import aicardi1995, aicardi1995_robust, anftsmc, astolfi1996, defoort2016, nftsmc, posq  # noqa: E402,F401  (register the built-ins)

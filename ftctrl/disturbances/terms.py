@@ -18,9 +18,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..config import ConfigError, convert, param, to_plain
-from ..registration import check as check_clash
+from ..registration import Registry
 
-_TERMS: dict[str, type[Term]] = {}
+_TERMS = Registry("disturbance term", "@disturbances.register_term(replace=True)")
 
 
 def register_term(cls: type[Term] | None = None, *, replace: bool = False):
@@ -32,17 +32,15 @@ def register_term(cls: type[Term] | None = None, *, replace: bool = False):
         return lambda c: register_term(c, replace=replace)
     if not cls.type:
         raise ValueError(f"{cls.__name__} needs a non-empty class attribute 'type'")
-    check_clash("disturbance term", cls.type, _TERMS, cls, replace, "@disturbances.register_term(replace=True)")
-    _TERMS[cls.type] = cls
-    return cls
+    return _TERMS.add(cls.type, cls, replace)
 
 
 def unregister_term(name: str) -> None:
-    _TERMS.pop(name, None)
+    _TERMS.remove(name)
 
 
 def term_types() -> dict[str, type[Term]]:
-    return dict(_TERMS)
+    return _TERMS.loaded()
 
 
 @dataclass(frozen=True)

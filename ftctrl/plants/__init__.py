@@ -19,12 +19,11 @@ The built-in entries are imported on first use, so ``import ftctrl`` does not im
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ..registration import check as check_clash
+from ..registration import Registry
 from .base import COORDINATES, BatchPlant, Coordinates, Failure, Plant, RunFailure
 
 ALIASES: dict[str, tuple[str, ...]] = {"both": ("ideal", "mujoco")}
@@ -96,8 +95,8 @@ class PlantEntry:
     listing: Callable[[], str] | None = None
 
 
-_REGISTRY: dict[str, PlantEntry] = {}
-_BUILTIN = {"ideal": "ftctrl.plants.ideal", "mujoco": "ftctrl.plants.mujoco.entry"}
+_REGISTRY = Registry("plant", "plants.register(entry, replace=True)",
+                     builtin={"ideal": "ftctrl.plants.ideal", "mujoco": "ftctrl.plants.mujoco.entry"})
 
 
 def register(entry: PlantEntry, replace: bool = False) -> PlantEntry:
@@ -107,30 +106,20 @@ def register(entry: PlantEntry, replace: bool = False) -> PlantEntry:
     refused (:class:`~ftctrl.registration.NameClash`) unless ``replace=True``."""
     if not entry.name or entry.name in ALIASES:
         raise ValueError(f"a plant needs a name other than {', '.join(ALIASES)}")
-    if entry.name in _BUILTIN:
-        if entry.build.__module__ == _BUILTIN[entry.name]:  # the built-in itself
-            _REGISTRY.setdefault(entry.name, entry)  # imported after a plugin replaced it: that one stays
-            return entry
-        if entry.name not in _REGISTRY and not replace:
-            importlib.import_module(_BUILTIN[entry.name])  # register the built-in, to compare
-    check_clash("plant", entry.name, _REGISTRY, entry, replace, "plants.register(entry, replace=True)")
-    _REGISTRY[entry.name] = entry
-    return entry
+    return _REGISTRY.add(entry.name, entry, replace)
 
 
 def unregister(name: str) -> None:
-    _REGISTRY.pop(name, None)
+    _REGISTRY.remove(name)
 
 
 def names() -> list[str]:
     """Registered plant names (built-ins first)."""
-    return [*_BUILTIN, *sorted(n for n in _REGISTRY if n not in _BUILTIN)]
+    return _REGISTRY.names()
 
 
 def get(name: str) -> PlantEntry:
-    if name not in _REGISTRY and name in _BUILTIN:
-        importlib.import_module(_BUILTIN[name])
-    return _REGISTRY[name]
+    return _REGISTRY.get(name)
 
 
 def expand(given) -> tuple[str, ...]:
@@ -154,7 +143,7 @@ def plan_of(scn, name: str, plant=None) -> PlantPlan:
 
 def failure_note(name: str, who: str, reason: str | None, t: float | None) -> str | None:
     """The plant's ``note:`` line for a run on it that failed for ``reason`` at ``t`` (or None)."""
-    entry = get(name) if name in _REGISTRY or name in _BUILTIN else None
+    entry = get(name) if name in _REGISTRY else None
     return entry.failure_note(who, reason, t) if entry is not None and entry.failure_note is not None else None
 
 
