@@ -102,7 +102,7 @@ def wait_loaded(viewer, timeout: float = 60.0):
 def main() -> int:
     import rerun as rr
 
-    from ftctrl.recording import _viewer_binary
+    from ftctrl.recording import viewer_binary
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "figures" / "viewer"))
@@ -117,7 +117,7 @@ def main() -> int:
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="ftctrl-shots-"))
     work.mkdir(parents=True, exist_ok=True)
     recordings = {name: make(name, argv, work) for name, argv, _, _ in shots}
-    viewer = rr.Viewer.spawn(headless=True, port=args.port, hide_welcome_screen=True, executable_path=_viewer_binary(),
+    viewer = rr.Viewer.spawn(headless=True, port=args.port, hide_welcome_screen=True, executable_path=viewer_binary(),
                              extra_args=["--bind", "127.0.0.1", "--window-size", args.size])
     problems = 0
     try:

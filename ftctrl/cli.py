@@ -147,25 +147,6 @@ def traction_notes(scn, runs) -> list[str]:
     return out
 
 
-def _rerun_target(mode: str, od: outputs.OutputDir, overwrite: bool, fallback: str) -> tuple[str, str | None]:
-    """The rerun mode with its save path resolved (``save`` alone: ``<out>/<fallback>``) and
-    checked before the run: a recording inside the output directory must not replace a file
-    ftctrl did not write, one outside must not exist (unless ``--overwrite``). Returns the
-    mode and the path relative to the output directory when it lies inside it."""
-    from .recording import parse_mode
-
-    try:
-        kind, target = parse_mode(mode)
-    except ValueError as err:
-        raise ConfigError("--rerun", str(err), mode, source="command line") from None
-    if kind == "save":
-        target = target or str(od.path / fallback)
-        return f"save:{target}", outputs.check_target(target, od, overwrite, f"--rerun save:{target}")
-    if kind in ("spawn", "connect"):  # may fall back to saving <out>/<fallback>
-        od.check_names([fallback])
-    return mode, None
-
-
 def cmd_run(args) -> int:
     from . import results, runner
 
@@ -181,29 +162,20 @@ def cmd_run(args) -> int:
     _plant_notes(built)
     _check_physics_cost(scn, built, args, source)
     od = outputs.claim(out, "run", args.overwrite, names=results.file_names(built))
-    with od:
-        mode, rec_rel = (args.rerun, None) if args.rerun == "off" else _rerun_target(args.rerun, od, args.overwrite,
-                                                                                       "recording.rrd")
-        recorder = None
-        observers = {}
-        if mode != "off":
-            from .recording import Recorder, RobotShape
+    from .recording import Recorder, RobotShape, session
 
-            recorder = Recorder(mode, od.path, scn, list(built))
-            if recorder.path is not None:
-                rec_rel = od.rel(recorder.path)
-                if rec_rel is not None:
-                    od.register([rec_rel])
-            phys = built.get("mujoco")
-            from .plants.mujoco.config import DEFAULT_MODEL
-            from .plants.mujoco_entry import robot_shape, shape_of
+    with od, session(args.rerun, od, args.overwrite, lambda m: Recorder(m, od.path, scn, list(built)),
+                     "recording.rrd") as recorder:
+        phys = built.get("mujoco")
+        from .plants.mujoco.config import DEFAULT_MODEL
+        from .plants.mujoco_entry import robot_shape, shape_of
 
-            if phys is not None:
-                recorder.set_shape(RobotShape(**shape_of(phys.geo)))
-            elif scn.mujoco.model != DEFAULT_MODEL:  # an ideal run drawn as the scenario's own robot
-                with contextlib.suppress(ConfigError):
-                    recorder.set_shape(RobotShape(**robot_shape(scn)))
-            observers = {name: recorder.observer(name) for name in built}
+        if phys is not None:
+            recorder.set_shape(RobotShape(**shape_of(phys.geo)))
+        elif scn.mujoco.model != DEFAULT_MODEL:  # an ideal run drawn as the scenario's own robot
+            with contextlib.suppress(ConfigError):
+                recorder.set_shape(RobotShape(**robot_shape(scn)))
+        observers = recorder.observers(built)
         from .progress import Progress, mujoco_note
 
         runs = []
@@ -217,11 +189,8 @@ def cmd_run(args) -> int:
             if note:
                 print(note, file=sys.stderr)
         extra = runner.comparisons(runs) or None
-        if recorder is not None:
-            for r in runs:
-                recorder.failure(r.plant, r.trajectory.failure)
-            recorder.finish(run_table(runs, markdown=True))
-        results.write(out, scn, runs, extra, keep=[rec_rel] if rec_rel else (), od=od)
+        recorder.finish(run_table(runs, markdown=True), {r.plant: r.trajectory.failure for r in runs})
+        results.write(out, scn, runs, extra, keep=[recorder.rel] if recorder.rel else (), od=od)
     print(f"scenario {scn.name}  hash {scn.hash()}  ({scn.n_steps} steps of {scn.control_dt:g} s)")
     print(run_table(runs))
     for line in traction_notes(scn, runs):
@@ -241,11 +210,7 @@ def cmd_run(args) -> int:
         )
     others = [f"{out}/{name}" for name in results.file_names(r.plant for r in runs) if name != "summary.json"]
     print(", ".join([f"wrote {out}/summary.json", *others]))  # every file of the run, one line
-    if recorder is not None and recorder.path is not None:
-        print(f"wrote rerun recording {recorder.path}")
-    if recorder is not None:
-        sys.stdout.flush()
-        recorder.wait()  # --rerun serve: keeps serving until Ctrl-C / SIGTERM
+    recorder.wait()  # the recording's path; --rerun serve: keeps serving until Ctrl-C / SIGTERM
     return EXIT_OK if all(r.status == "ok" for r in runs) else EXIT_RUN_FAILED
 
 
@@ -392,29 +357,17 @@ def cmd_sweep(args) -> int:
     sw = sweep_mod.load(args.sweep, _limits(args))
     out = Path(args.out) if args.out else Path("results") / sw.name
     od = outputs.claim(out, "sweep", args.overwrite, names=sweep_mod.SWEEP_FILES)
-    recorder = None
-    with od:
-        if args.rerun != "off":
-            from .recording import SweepRecorder
+    from .recording import SweepRecorder, session
 
-            mode, _ = _rerun_target(args.rerun, od, args.overwrite, "sweep.rrd")
-            recorder = SweepRecorder(mode, od.path, sw)
-            rel = od.rel(recorder.path) if recorder.path is not None else None
-            if rel is not None:
-                od.register([rel])
+    with od, session(args.rerun, od, args.overwrite, lambda m: SweepRecorder(m, od.path, sw), "sweep.rrd") as recorder:
         counts = sweep_mod.execute(sw, out, args.executor, args.workers, args.scheduler,
-                                   observer=recorder.add if recorder else None, plugins=tuple(args.plugin_specs), od=od,
+                                   observer=recorder.add if recorder.enabled else None, plugins=tuple(args.plugin_specs), od=od,
                                    quiet=args.quiet)
-        if recorder is not None:
-            recorder.finish()
+        recorder.finish()
     print(f"sweep {sw.name}: {counts['total']} runs ({counts['skipped']} already done), {counts['failed_runs']} newly failed, "
           f"{counts['failed_total']} failed in all")
     print(f"wrote {out}/results.parquet ({counts['rows']} rows)")
-    if recorder is not None and recorder.path is not None:
-        print(f"wrote {recorder.path}")
-    if recorder is not None:
-        sys.stdout.flush()
-        recorder.wait()  # --rerun serve: keeps serving until Ctrl-C / SIGTERM
+    recorder.wait()  # the recording's path; --rerun serve: keeps serving until Ctrl-C / SIGTERM
     return EXIT_RUN_FAILED if counts["failed_total"] else EXIT_OK
 
 
@@ -446,35 +399,29 @@ def cmd_gap(args) -> int:
     out = Path(args.out) if args.out else Path("results") / f"{scn.name}-gap"
     outputs.check_path(out)
     od = outputs.claim(out, "gap", args.overwrite, names=gap.file_names(rungs))
-    with od:
-        recorder = None
-        observers = {}
-        names = [r.rung.name for r in rungs if r.scenario is not None]
-        if args.rerun != "off":
-            from .recording import Recorder, RobotShape
+    names = [r.rung.name for r in rungs if r.scenario is not None]
+    kinds = {r.rung.name: r.rung.plant for r in rungs if r.scenario is not None}
+    from .recording import Recorder, RobotShape, session
 
-            mode, _ = _rerun_target(args.rerun, od, args.overwrite, "recording.rrd")
-            kinds = {r.rung.name: r.rung.plant for r in rungs if r.scenario is not None}
-            recorder = Recorder(mode, od.path, scn, names, kinds=kinds)  # every rung's robot, its own colour
-            rel = od.rel(recorder.path) if recorder.path is not None else None
-            if rel is not None:
-                od.register([rel])
-            if "mujoco" in kinds.values():
-                from .plants.mujoco_entry import robot_shape
+    def make(mode):  # every rung's robot, its own colour
+        return Recorder(mode, od.path, scn, names, kinds=kinds)
 
-                recorder.set_shape(RobotShape(**robot_shape(scn)))
-            observers = {name: recorder.observer(name) for name in names}
+    with od, session(args.rerun, od, args.overwrite, make, "recording.rrd") as recorder:
+        if recorder.enabled and "mujoco" in kinds.values():
+            from .plants.mujoco_entry import robot_shape
+
+            recorder.set_shape(RobotShape(**robot_shape(scn)))
+        observers = recorder.observers(names)
         from .progress import Progress
 
         with Progress(f"ftctrl gap {scn.name}", scn.duration * len(names), quiet=args.quiet, part=scn.duration):
             rows, runs, summary = gap.run_ladder(rungs, observers)
-        if recorder is not None:
+        if recorder.enabled:
             import dataclasses
 
-            for name, run in runs.items():
-                recorder.failure(name, run.trajectory.failure)
             named = [dataclasses.replace(run, plant=name) for name, run in runs.items()]  # rows named by rung
-            recorder.finish(run_table(named, markdown=True) + "\n\n" + summary["line"])
+            recorder.finish(run_table(named, markdown=True) + "\n\n" + summary["line"],
+                            {name: run.trajectory.failure for name, run in runs.items()})
         gap.write(od, scn, ladder, ladder_source, rungs, rows, runs, summary)
     print(f"scenario {scn.name} (controller {scn.controller.name}/{scn.controller.preset}) on ladder {ladder.name}:")
     print(gap.table(rows))
@@ -482,11 +429,7 @@ def cmd_gap(args) -> int:
     for line in gap.one_effect_problems(rungs):  # a ladder of one's own may change several effects at once
         print(f"note: {line} (ftctrl.gap.EFFECT_GROUPS; gap.json lists the changes)", file=sys.stderr)
     print(f"wrote {out}/gap.json")
-    if recorder is not None and recorder.path is not None:
-        print(f"wrote rerun recording {recorder.path}")
-    if recorder is not None:
-        sys.stdout.flush()
-        recorder.wait()  # --rerun serve: keeps serving until Ctrl-C / SIGTERM
+    recorder.wait()  # the recording's path; --rerun serve: keeps serving until Ctrl-C / SIGTERM
     return EXIT_OK
 
 

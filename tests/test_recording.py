@@ -438,3 +438,35 @@ def test_gap_recording_overlays_every_rung(tmp_path, capsys):
     assert views["/series/states/x"]["legend"] == 2 and "legend" in views["/series/states/y"]
     text = data["/docs/metrics"]["TextDocument:text"][-1][1][0]
     assert all(f"| {rung} |" in text for rung in ran)  # the run table names the rungs
+
+
+def test_recording_package_is_small_modules_without_an_import_loop():
+    # ftctrl/recording/: no module over 500 lines, no function over 80, and the modules' imports
+    # of one another form no cycle (none imports the package itself, which re-exports them all)
+    import ast
+    import graphlib
+    from pathlib import Path
+
+    import ftctrl.recording as pkg
+
+    root = Path(pkg.__file__).parent
+    graph = {}
+    for f in root.glob("*.py"):
+        tree = ast.parse(f.read_text())
+        assert len(f.read_text().splitlines()) <= 500, f.name
+        for n in ast.walk(tree):
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                assert n.end_lineno - n.lineno + 1 <= 80, f"{f.name}: {n.name}"
+            assert not (isinstance(n, ast.FunctionDef) and n.name == "__getattr__" and n.col_offset == 0), f.name
+        deps = set()
+        for n in ast.walk(tree):
+            if isinstance(n, ast.ImportFrom) and n.level == 1:
+                deps |= {n.module} if n.module else {a.name for a in n.names}
+            if isinstance(n, ast.ImportFrom) and n.module == "ftctrl.recording":
+                deps.add("__init__")
+        if f.stem != "__init__":
+            assert "__init__" not in deps and None not in deps, f.name
+        graph[f.stem] = deps - {f.stem}
+    assert set(graph) >= {"sinks", "style", "scene", "layout", "run", "charts", "sweep", "session"}
+    order = list(graphlib.TopologicalSorter(graph).static_order())  # raises CycleError on a loop
+    assert order.index("sinks") < order.index("run") and order[-1] == "__init__"

@@ -164,7 +164,7 @@ def test_sweep_recording_matches_results_table_and_resumes(sweep_file, tmp_path,
     sweep.execute(sw, out, stop_after=1)
     rrd = tmp_path / "sweep.rrd"
     assert cli.main(["sweep", str(longer), "--out", str(out), "--rerun", f"save:{rrd}"]) == 0
-    assert f"wrote {rrd}" in capsys.readouterr().out
+    assert f"wrote rerun recording {rrd}" in capsys.readouterr().out
     reader, series, paths = _rrd_series(rrd)
     rows = table(out / "results.parquet")
     # one series per plant and controller (the categorical axis)

@@ -1,0 +1,78 @@
+"""The viewer layout of a run's recording (a blueprint built from what was logged).
+
+``rec`` in these functions is the :class:`ftctrl.recording.Recorder` whose layout is built.
+"""
+
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+from .style import GROUP_TITLES, MAIN_GROUPS
+
+
+def run_blueprint(rec, ranges: dict[str, tuple[float, float]] | None = None) -> rrb.Blueprint:
+    """3D view beside one time-series panel per logged group (the paper's figures stacked,
+    the rest in tabs); plants overlaid in the same panels."""
+    groups = rec.logged_groups() if rec.enabled else []
+    ranges = ranges or {}
+    main = [g for g in MAIN_GROUPS if g in groups]
+    if "estimates" not in main and "memory" in groups:
+        main.append("memory")
+    rest = [g for g in groups if g not in main]
+
+    def view(g):
+        axis = rrb.ScalarAxis(range=ranges[g], zoom_lock=False) if g in ranges else None
+        return rrb.TimeSeriesView(
+            origin=f"series/{g}",
+            name=panel_title(rec, g),
+            axis_y=axis,
+            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop, visible=rec.legend_shown(g)),
+        )
+
+    cx, cy, half = rec.scene.box()  # looking north-east from the south-west, from above
+    eye = rrb.EyeControls3D(
+        position=(cx - 0.9 * half, cy - 2.2 * half, 1.9 * half), look_target=(cx, cy, 0.0), eye_up=(0.0, 0.0, 1.0)
+    )
+    names = ", ".join(rec.plants)
+    heading = f"robot ({names}; " + ("earlier plants translucent, " if len(rec.plants) > 1 else "") + "red cross: failure)"
+    if rec.overlay:
+        heading = f"{len(rec.plants)} robots, labelled (ideal-model ones translucent; red cross: failure)"
+    left = rrb.Vertical(
+        rrb.Spatial3DView(origin="world", name=heading, eye_controls=eye, line_grid=rrb.LineGrid3D(visible=True, spacing=1.0)),
+        rrb.Tabs(
+            rrb.TextDocumentView(origin="docs/metrics", name="metrics"),
+            rrb.TextDocumentView(origin="docs/scenario", name="scenario"),
+            rrb.TextLogView(origin="events", name="events"),
+        ),
+        row_shares=[3, 2],
+    )
+    series = [view(g) for g in main]
+    if rest:
+        series.append(rrb.Tabs(*[view(g) for g in rest]))
+    right = rrb.Vertical(*series) if series else rrb.TextLogView(origin="events", name="events")
+    if rec.overlay and groups:  # a tab per group, one panel per column, the plants overlaid
+        parents = list(dict.fromkeys(g.split("/")[0] for g in groups))
+        first = (*MAIN_GROUPS, "memory")
+        parents = [p for p in first if p in parents] + [p for p in parents if p not in first]
+        right = rrb.Tabs(
+            *[
+                rrb.Vertical(*views, name=GROUP_TITLES.get(p, p), row_shares=[2.0] + [1.0] * (len(views) - 1))
+                for p in parents
+                for views in [[view(g) for g in groups if g.split("/")[0] == p]]
+            ],
+            active_tab=0,
+        )
+    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[2, 3]), collapse_panels=True)
+
+def panel_title(rec, group: str) -> str:
+    if rec.overlay and "/" in group:  # one column: "states: x [m]"
+        parent, col = group.split("/", 1)
+        m = rec.meta_of(col)
+        return f"{parent}: {m.label or col}" + (f" [{m.unit}]" if m.unit else "")
+    names = rec.groups_of(group)
+    units = []
+    for n in names:
+        m = rec.meta_of(n)
+        units.append(f"{m.label or n} [{m.unit}]" if m.unit else (m.label or n))
+    base = GROUP_TITLES.get(group, group)
+    return f"{base}: {', '.join(units)}" if units else base
