@@ -113,10 +113,17 @@ def test_metrics_document_is_a_markdown_table_that_renders_and_explains_itself(t
                      "--rerun", f"save:{rrd}"]) == 0
     text = read(rrd)["/docs/metrics"]["TextDocument:text"][-1][1][0]
     lines = text.splitlines()
-    head = next(i for i, line in enumerate(lines) if line.startswith("|"))
-    assert re.fullmatch(r"\|(---\|)+", lines[head + 1])
-    n = md_cells(lines[head])
-    assert n == md_cells(lines[head + 1]) == md_cells(lines[head + 2]) == 12
+    heads = [i for i, line in enumerate(lines) if line.startswith("|") and not lines[i - 1].startswith("|")]
+    columns = []
+    for head in heads:  # the run table split to fit the panel: each table renders, none wider than 6 cells
+        assert re.fullmatch(r"\|(---\|)+", lines[head + 1])
+        n = md_cells(lines[head])
+        assert n == md_cells(lines[head + 1]) == md_cells(lines[head + 2]) <= 6
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", lines[head].strip().strip("|"))]
+        assert cells[0] == "plant"  # each names its rows
+        columns += cells[1:]
+    assert len(heads) >= 2 and len(columns) == len(set(columns)) == 11  # every column of the run table, once
+    head = heads[0]
     # the run never settles (y stays near 1): said plainly, and the columns are explained
     assert "never settled" in lines[head + 2] and "bound[s]" in text and "energy" in text.split("\n\n", 1)[1]
     out = capsys.readouterr().out
@@ -192,6 +199,38 @@ def test_panels_are_readable_and_a_failure_is_marked(tmp_path):
     ideal = data["/series/states/ideal"]["SeriesLines:colors"][-1][1]
     physics = data["/series/states/mujoco"]["SeriesLines:colors"][-1][1]
     assert ideal != physics  # plants told apart too (the ideal ghost paler and thinner)
+    # every event has its own level: T1 is information, the failure an error that names its plant
+    texts = [v[0] for _, v in data["/events"]["TextLog:text"]]
+    levels = [v[0] for _, v in data["/events"]["TextLog:level"]]
+    assert len(texts) == len(levels)
+    level = dict(zip(texts, levels))
+    assert [level[t] for t in texts if t.startswith("T1 = 4 s")] == ["INFO"]
+    assert [level[t] for t in texts if "FAILED" in t] == ["ERROR"]
+    assert all(level[t] == "INFO" for t in texts if "FAILED" not in t)
+    # the failure is named after its plant where it is marked: the plots' legend and the 3D label
+    name = f"mujoco failed at {fail_t:.3g} s"
+    assert data["/series/chained/failure/mujoco"]["SeriesPoints:names"][-1][1] == [name]
+    assert data["/world/mujoco/failure"]["Points3D:labels"][-1][1] == [name]
+    # the robot's own label sits above it and goes when the failure's marker takes over
+    shown = {p: data[f"/world/{p}/robot/label"]["Points3D:show_labels"] for p in ("ideal", "mujoco")}
+    assert [v for _, v in shown["ideal"]] == [True] or [v for _, v in shown["ideal"]] == [[True]]
+    assert str(shown["mujoco"][-1][1]) in ("False", "[False]")
+    assert shown["mujoco"][-1][0] * 1e-9 == pytest.approx(fail_t)
+    # one colour scheme: a plant keeps its hue in 3D and in the plots; red is for failures alone
+    def rgb(c):
+        return np.array([(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255], dtype=float)
+
+    red = np.array([230.0, 40.0, 40.0])
+    for plant in ("ideal", "mujoco"):
+        robot = rgb(data[f"/world/{plant}/robot/chassis"]["Boxes3D:colors"][-1][1][0])
+        for e in data:
+            if e.startswith("/series/") and e.endswith(f"/{plant}") and "SeriesLines:colors" in data[e]:
+                cols = [rgb(c) for c in data[e]["SeriesLines:colors"][-1][1]]
+                assert np.linalg.norm(cols[0] - robot) < 1.0, e  # the first column in the plant's own colour
+                assert all(np.linalg.norm(c - red) > 80 for c in cols), e
+    # traction: a reference line at 1 (above it the wheels cannot carry the demand)
+    _, limit = series(data, "/series/traction/limit")
+    assert limit.ravel().tolist() == [1.0, 1.0]
 
 
 def test_spawn_without_viewer_falls_back_to_saving(tmp_path, capsys, monkeypatch):

@@ -9,6 +9,8 @@ import rerun.blueprint as rrb
 
 from .style import GROUP_TITLES, MAIN_GROUPS
 
+LEGEND_ROOM = 0.15  # the time axis runs this fraction of the duration past the end: the legend sits there
+
 
 def run_blueprint(rec, ranges: dict[str, tuple[float, float]] | None = None) -> rrb.Blueprint:
     """3D view beside one time-series panel per logged group (the paper's figures stacked,
@@ -20,11 +22,20 @@ def run_blueprint(rec, ranges: dict[str, tuple[float, float]] | None = None) -> 
         main.append("memory")
     rest = [g for g in groups if g not in main]
 
+    # every panel spans the whole run (a failed plant's panels too), with room on the right for the
+    # legend, so that it covers neither the last second nor a failure's marker
+    span = rrb.TimeRange(
+        start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
+        end=rrb.TimeRangeBoundary.absolute(seconds=rec.duration * (1.0 + LEGEND_ROOM)),
+    )
+    time_axis = rrb.TimeAxis(view_range=span, link=rrb.components.LinkAxis.Independent)
+
     def view(g):
         axis = rrb.ScalarAxis(range=ranges[g], zoom_lock=False) if g in ranges else None
         return rrb.TimeSeriesView(
             origin=f"series/{g}",
             name=panel_title(rec, g),
+            axis_x=time_axis,
             axis_y=axis,
             plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop, visible=rec.legend_shown(g)),
         )
@@ -34,9 +45,9 @@ def run_blueprint(rec, ranges: dict[str, tuple[float, float]] | None = None) -> 
         position=(cx - 0.9 * half, cy - 2.2 * half, 1.9 * half), look_target=(cx, cy, 0.0), eye_up=(0.0, 0.0, 1.0)
     )
     names = ", ".join(rec.plants)
-    heading = f"robot ({names}; " + ("earlier plants translucent, " if len(rec.plants) > 1 else "") + "red cross: failure)"
+    heading = f"robot ({names}; " + ("earlier plants translucent; " if len(rec.plants) > 1 else "") + "red: a failure, named)"
     if rec.overlay:
-        heading = f"{len(rec.plants)} robots, labelled (ideal-model ones translucent; red cross: failure)"
+        heading = f"{len(rec.plants)} robots, colours as in the plots (ideal-model ones translucent; red: a failure, named)"
     left = rrb.Vertical(
         rrb.Spatial3DView(origin="world", name=heading, eye_controls=eye, line_grid=rrb.LineGrid3D(visible=True, spacing=1.0)),
         rrb.Tabs(

@@ -40,18 +40,23 @@ from .sinks import Sink
 from .style import (
     COLUMN_META,
     FAILURE_COLOUR,
+    FAILURE_MARKERS,
+    FAILURE_SHADES,
+    ORIGIN_COLOUR,
     OVERLAY_COLOURS,
-    SIGNAL_COLOURS,
+    REFERENCE_COLOUR,
     ColumnMeta,
-    mix,
+    fit_tables,
     nice_range,
     plant_colour,
+    shades,
     yaml_text,
 )
 
 FLUSH_ROWS = 5_000  # live sinks: logged rows buffered per plant before they are sent (rerun encodes them meanwhile)
 FLUSH_ROWS_SAVE = 200_000  # a saved file: rows go out when the plant's run ends (fewer, larger columns; fewer calls)
 FLUSH_WALL_S = 0.5  # live sinks: send at least this often [s of wall time]
+METRICS_COLUMNS = 6  # the metrics document's tables: at most this many columns each (the first repeated)
 
 
 class _Ranges:
@@ -167,9 +172,10 @@ class Recorder(Sink):
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         if self.live:  # a file gets its floor at the end, when the paths are known
             self.scene.floor()
-        rec.log("world/target", rr.Points3D([[0, 0, 0.01]], radii=[0.04], colors=[[220, 30, 30]], labels=["origin"]), static=True)
+        rec.log("world/target", rr.Points3D([[0, 0, 0.01]], radii=[0.04], colors=[ORIGIN_COLOUR], labels=["origin"]), static=True)
         rec.set_time("sim_time", duration=0.0)
-        rec.log("events", rr.TextLog(f"{scn.name}: {scn.controller.name} on {', '.join(self.plants)}, {scn.duration:g} s"))
+        what = f"{scn.name}: {scn.controller.name} on {', '.join(self.plants)}, {scn.duration:g} s"
+        rec.log("events", rr.TextLog(what, level=rr.TextLogLevel.INFO))  # every event has a level of its own
         text = "```yaml\n" + yaml_text(to_plain(scn)) + "```\n"
         rec.log("docs/scenario", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
 
@@ -188,8 +194,9 @@ class Recorder(Sink):
         return len(self.plants) > 1 and plant != self.plants[-1]
 
     def _style_group(self, group: str, plant: str, names: tuple[str, ...]) -> None:
-        """One hue per column; the plants that run first are thinner and paler (ghosts). In
-        :attr:`overlay` mode (one column per panel): the plant's colour, ghosts thinner."""
+        """The plant's colour (as in the 3D view), a shade of it per column; the plants that run
+        first (ghosts) thinner. In :attr:`overlay` mode (one column per panel): the plant's colour,
+        ghosts thinner."""
         if self.overlay:
             self.rec.log(
                 f"series/{group}/{plant}",
@@ -199,14 +206,10 @@ class Recorder(Sink):
                 static=True,
             )
             return
-        i = self.plants.index(plant) if plant in self.plants else len(self.plants)
-        last = max(len(self.plants) - 1, 1)
-        pale = 0.0 if len(self.plants) == 1 else 0.45 * (1 - min(i, last) / last)
-        width = 2.0 if pale == 0.0 else 1.2
-        colours, labels = [], []
-        for j, n in enumerate(names):
+        width = 1.3 if self.ghost(plant) else 2.0
+        colours, labels = shades(self.colour(plant), len(names)), []
+        for n in names:
             m = self.meta_of(n)
-            colours.append(mix(SIGNAL_COLOURS[j % len(SIGNAL_COLOURS)], f=pale))
             unit = f" [{m.unit}]" if m.unit else ""
             labels.append(f"{m.label or n}{unit} {plant}")
         self.rec.log(
@@ -303,7 +306,7 @@ class Recorder(Sink):
             return
         rec = self.rec
         rec.set_time("sim_time", duration=float(self.T1))
-        rec.log("events", rr.TextLog(f"T1 = {self.T1:g} s: switching strategy (40)-(41) engages"))
+        rec.log("events", rr.TextLog(f"T1 = {self.T1:g} s: switching strategy (40)-(41) engages", level=rr.TextLogLevel.INFO))
         # overlay mode: in every input's panel (series/inputs/<column>/T1)
         panels = [g for g in dict.fromkeys(g for g, _ in self._groups) if g.startswith("inputs/")] if self.overlay else ["inputs"]
         for g in panels:
@@ -325,8 +328,14 @@ class Recorder(Sink):
         self._failures[plant] = failure
         rec = self.rec
         rec.set_time("sim_time", duration=float(failure.t))
-        rec.log("events", rr.TextLog(f"[{plant}] FAILED at t = {failure.t:.4g} s: {failure.reason}", level=rr.TextLogLevel.ERROR))
-        self.scene.failure(plant, failure.t, f"{plant} failed at {failure.t:.3g} s", FAILURE_COLOUR)
+        text = f"[{plant}] FAILED at t = {failure.t:.4g} s: {failure.reason}"
+        rec.log("events", rr.TextLog(text, level=rr.TextLogLevel.ERROR))
+        k = list(self._failures).index(plant)
+        self.scene.failure(plant, failure.t, self.failure_name(plant), FAILURE_COLOUR, k)
+
+    def failure_name(self, plant: str) -> str:
+        """How a failure is named wherever it is marked: ``"<plant> failed at <t> s"``."""
+        return f"{plant} failed at {float(self._failures[plant].t):.3g} s"
 
     def group_ranges(self) -> dict[str, tuple[float, float]]:
         """The y range of each logged group: every plant's values, except the last 2 % (at least
@@ -348,6 +357,8 @@ class Recorder(Sink):
                 los.append(lo)
                 his.append(hi)
             lo, hi = min(los, default=math.inf), max(his, default=-math.inf)
+            if group.split("/")[0] == "traction" and math.isfinite(hi):  # the reference line at 1 on the panel
+                lo, hi = min(lo, 0.0), max(hi, 1.0)
             if math.isfinite(lo) and math.isfinite(hi):
                 entries = sum(len(n) for (g, _), n in self._groups.items() if g == group) + len(self._failures)
                 room = min(0.6, 0.07 * entries) if self.legend_shown(group) else 0.0  # for the legend (top right)
@@ -377,8 +388,16 @@ class Recorder(Sink):
         return out
 
     def _failure_markers(self, ranges) -> None:
+        """Where each failed plant's series stop, in every panel: a red marker of a shape (and
+        shade) of its own per failure, named after its plant (:meth:`failure_name`)."""
         rec = self.rec
-        for plant, fl in self._failures.items():
+        for k, plant in enumerate(self._failures):
+            style = rr.SeriesPoints(
+                markers=FAILURE_MARKERS[k % len(FAILURE_MARKERS)],
+                marker_sizes=10.0,
+                colors=[FAILURE_SHADES[k % len(FAILURE_SHADES)]],
+                names=self.failure_name(plant),
+            )
             for (group, p), (t_last, values) in self._last.items():
                 if p != plant or group not in ranges:
                     continue
@@ -386,15 +405,22 @@ class Recorder(Sink):
                 lo, hi = ranges[group]
                 y = float(np.clip(finite[0], lo, hi)) if finite.size else (lo + hi) / 2
                 ent = f"series/{group}/failure/{plant}"
-                rec.log(
-                    ent,
-                    rr.SeriesPoints(
-                        markers="cross", marker_sizes=10.0, colors=[FAILURE_COLOUR], names=f"{plant} failed ({fl.t:.3g} s)"
-                    ),
-                    static=True,
-                )
+                rec.log(ent, style, static=True)
                 rec.set_time("sim_time", duration=t_last)
                 rec.log(ent, rr.Scalars(y))
+
+    def _traction_reference(self) -> None:
+        """A line at 1 in every traction panel: above it the wheels cannot carry the demand."""
+        for g in self.logged_groups():
+            if g.split("/")[0] != "traction":
+                continue
+            ent = f"series/{g}/limit"
+            self.rec.log(ent, rr.SeriesLines(colors=[REFERENCE_COLOUR], names=["limit (1)"], widths=[1.0]), static=True)
+            self.rec.send_columns(
+                ent,
+                indexes=[rr.TimeColumn("sim_time", duration=[0.0, self.duration])],
+                columns=rr.Scalars.columns(scalars=[1.0, 1.0]),
+            )
 
     # --- blueprint -----------------------------------------------------------------------------
     def _send_blueprint(self, ranges=None) -> None:
@@ -419,7 +445,9 @@ class Recorder(Sink):
         for plant in self.plants:
             self._flush(plant)
             self.scene.log_path(plant, None)
-        self.rec.log("docs/metrics", rr.TextDocument(metrics_markdown, media_type=rr.MediaType.MARKDOWN), static=True)
+        text = fit_tables(metrics_markdown, max_cols=METRICS_COLUMNS)
+        self.rec.log("docs/metrics", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+        self._traction_reference()
         self.scene.floor()
         ranges = self.group_ranges()
         self._failure_markers(ranges)

@@ -16,6 +16,8 @@ import math
 import numpy as np
 import rerun as rr
 
+from .style import mix
+
 PATH_HZ = 25.0  # path points per second of simulated time
 PATH_POINTS = 1000  # at most this many points per path snapshot
 ROBOT_HZ = 100.0  # robot and wheel poses per second of simulated time (the series keep max_rate)
@@ -56,14 +58,22 @@ class RobotScene:
         return self._pose.get(plant)
 
     def box(self) -> tuple[float, float, float]:
-        """Centre (x, y) and half size [m] of what the robots covered (the origin, the start, the
-        paths so far), at least 1.5 m."""
-        pts = [np.array([[0.0, 0.0], self.initial])] + [a[0][:, 1:3] for a in self._path.values() if a]
-        xy = np.concatenate(pts)
+        """Centre (x, y) and half size [m] of where the robots are (the origin, the start, the
+        paths so far), at least 1 m. A path that strays more than twice as far from the origin as
+        the median path (a rung drifting on odometry) is left out, so that it cannot shrink the
+        other robots to a few pixels."""
+        paths = [a[0][:, 1:3] for a in self._path.values() if a]
+        paths = [p[np.isfinite(p).all(axis=1)] for p in paths]
+        paths = [p for p in paths if p.size]
+        if len(paths) > 2:
+            reach = np.array([float(np.max(np.hypot(p[:, 0], p[:, 1]))) for p in paths])
+            limit = 2.0 * max(float(np.median(reach)), 0.5)
+            paths = [p for p, r in zip(paths, reach) if r <= limit]
+        xy = np.concatenate([np.array([[0.0, 0.0], self.initial]), *paths])
         xy = xy[np.isfinite(xy).all(axis=1)]
         lo, hi = xy.min(axis=0), xy.max(axis=0)
         c = (lo + hi) / 2
-        return float(c[0]), float(c[1]), max(1.5, 0.5 * float(np.max(hi - lo)) + 0.5)
+        return float(c[0]), float(c[1]), max(1.0, 0.5 * float(np.max(hi - lo)) + 0.4)
 
     def floor(self) -> None:
         """A dark floor under what the robots covered (logged again at the end)."""
@@ -87,7 +97,8 @@ class RobotScene:
         col = list(self.r.colour(plant)) + [alpha]
         sh = self.shape
         root = f"world/{plant}/robot"
-        label = {"labels": [plant], "show_labels": True} if len(self.r.plants) > 1 else {}
+        label = {"labels": [plant], "show_labels": False} if len(self.r.plants) > 1 else {}
+        self._label(plant, shown=len(self.r.plants) > 1 and not self.r.overlay)
         rec.log(
             f"{root}/chassis",
             rr.Boxes3D(
@@ -120,6 +131,22 @@ class RobotScene:
                 static=True,
             )
         self._styled.add((plant, "robot"))
+
+    def _label(self, plant: str, shown: bool, t: float = 0.0) -> None:
+        """The robot's name, above it (not on its chassis, where it sat in the chassis' colour),
+        in a light shade of the plant's colour; from ``t`` on shown or not. With more than two
+        plants (a ladder) no robot is labelled: their failure markers name the failed ones."""
+        self.rec.set_time("sim_time", duration=float(t))
+        self.rec.log(
+            f"world/{plant}/robot/label",
+            rr.Points3D(
+                [[0.0, 0.0, 2.0 * self.shape.chassis_half[2] + 0.25]],
+                radii=[0.015],
+                colors=[mix(self.r.colour(plant), f=0.45)],
+                labels=[plant],
+                show_labels=shown,
+            ),
+        )
 
 
     def log_robot(self, plant: str, cols: dict) -> None:
@@ -226,13 +253,22 @@ class RobotScene:
             columns=rr.LineStrips3D.columns(strips=strips).partition([1] * len(strips)),
         )
 
-    def failure(self, plant: str, t: float, label: str, colour) -> None:
-        """A marker where ``plant`` stopped (its last logged pose), labelled ``label``."""
+    def failure(self, plant: str, t: float, label: str, colour, k: int = 0) -> None:
+        """A marker where ``plant`` stopped (its last logged pose), labelled ``label`` (which names
+        the plant); the ``k``-th failure of the recording sits 0.35 m higher than the one before,
+        so that labels of robots that stop close together stay apart. From ``t`` on, the robot's
+        own label is hidden (the marker's names it)."""
         pose = self._pose.get(plant)
         if pose is None:
             return
+        if len(self.r.plants) > 1 and not self.r.overlay:
+            self._label(plant, shown=False, t=t)
         self.rec.set_time("sim_time", duration=float(t))
         self.rec.log(
             f"world/{plant}/failure",
-            rr.Points3D([[pose[1], pose[2], 0.3]], radii=[0.08], colors=[colour], labels=[label]),
+            rr.Points3D([[pose[1], pose[2], 0.6 + 0.35 * k]], radii=[0.07], colors=[colour], labels=[label], show_labels=True),
+        )
+        self.rec.log(
+            f"world/{plant}/failure/stem",
+            rr.LineStrips3D([[[pose[1], pose[2], 0.0], [pose[1], pose[2], 0.6 + 0.35 * k]]], colors=[colour], radii=[0.01]),
         )

@@ -99,7 +99,7 @@ OVERLAY_COLOURS = (
     (44, 160, 44),
     (148, 103, 189),
     (255, 127, 14),
-    (214, 39, 40),
+    (255, 230, 90),
     (140, 86, 75),
     (227, 119, 194),
     (188, 189, 34),
@@ -110,6 +110,11 @@ OVERLAY_COLOURS = (
     (197, 176, 213),
 )
 FAILURE_COLOUR = (230, 40, 40)
+# a failure's marker in the plots: red, in a shape (and shade) of its own per failed plant
+FAILURE_MARKERS = ("cross", "asterisk", "plus", "diamond", "square", "up", "down", "circle")
+FAILURE_SHADES = ((230, 40, 40), (255, 110, 110), (170, 20, 20), (255, 160, 150))
+ORIGIN_COLOUR = (230, 230, 230)
+REFERENCE_COLOUR = (150, 150, 150)  # reference lines (traction at 1)
 OUTCOMES = ("settled", "not settled", "failed")  # of a sweep's runs
 STATUS_COLOURS = {"settled": (40, 170, 70), "not settled": (240, 170, 30), "failed": FAILURE_COLOUR}
 
@@ -127,6 +132,49 @@ def nice_range(lo: float, hi: float, headroom: float = 0.0) -> tuple[float, floa
 
 def mix(c, towards=(255, 255, 255), f: float = 0.5) -> list[int]:
     return [int(round(a + (b - a) * f)) for a, b in zip(c, towards)]
+
+
+def shades(colour, n: int) -> list[list[int]]:
+    """``n`` shades of one plant's colour (its columns in one panel): the colour itself, then
+    lighter and darker in turn, so that a plant keeps one hue in the 3D view and the plots."""
+    steps = [(None, 0.0), ((255, 255, 255), 0.5), ((0, 0, 0), 0.45), ((255, 255, 255), 0.78), ((0, 0, 0), 0.7)]
+    out = []
+    for j in range(n):
+        towards, f = steps[j % len(steps)]
+        out.append(list(colour) if towards is None else mix(colour, towards, f * (1.0 if j < len(steps) else 0.6)))
+    return out
+
+
+def fit_tables(markdown: str, max_cols: int = 7) -> str:
+    """``markdown`` with every table wider than ``max_cols`` cells split into tables of at most
+    ``max_cols`` cells, each repeating the first column (the row's name), so that a viewer panel
+    shows all columns without scrolling sideways."""
+    import re
+
+    cell = re.compile(r"(?<!\\)\|")
+    lines, out, i = markdown.split("\n"), [], 0
+    while i < len(lines):
+        if not lines[i].startswith("|"):
+            out.append(lines[i])
+            i += 1
+            continue
+        j = i
+        while j < len(lines) and lines[j].startswith("|"):
+            j += 1
+        rows = [[c.strip() for c in cell.split(line.strip())[1:-1]] for line in lines[i:j]]
+        n = len(rows[0])
+        if n <= max_cols or len(rows) < 2:
+            out += lines[i:j]
+        else:
+            per = max_cols - 1
+            for k, start in enumerate(range(1, n, per)):
+                cols = [0, *range(start, min(n, start + per))]
+                if k:
+                    out.append("")
+                out += ["| " + " | ".join(r[c] for c in cols) + " |" if r is not rows[1] else
+                        "|" + "|".join("---" for _ in cols) + "|" for r in rows]
+        i = j
+    return "\n".join(out)
 
 
 def plant_colour(plants: list[str], plant: str) -> tuple[int, int, int]:
