@@ -60,7 +60,7 @@ def blueprint(path):
         last = {c: rb.column(c).to_pylist()[-1] for c in rb.schema.names if c.split(":")[0] in (
             "ViewBlueprint", "ScalarAxis", "PlotLegend")}
         if m.group(3) is None:
-            v.update(cls=last["ViewBlueprint:class_identifier"][0], origin="/" + last["ViewBlueprint:space_origin"][0],
+            v.update(cls=last["ViewBlueprint:class_identifier"][0], origin="/" + last["ViewBlueprint:space_origin"][0].lstrip("/"),
                      name=last["ViewBlueprint:display_name"][0])
         elif m.group(3) == "ScalarAxis":
             v["range"] = last["ScalarAxis:range"][0]
@@ -390,7 +390,7 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
     assert any(t.startswith("bound ") for _, t in labels_at(data, "/sweep/settling/bound_labels"))
     # each run's outcome, per series (plant / controller): a lane each, the state at the run index
     for r in rows:
-        states = dict(data[f"/sweep/outcome/ideal/{r['controller.name']}"]["StateChange:state"])
+        states = dict(data[f"/ideal/{r['controller.name']}"]["StateChange:state"])  # the lane's label: the series
         want = "failed" if r["status"] != "ok" else ("settled" if r["settling_time"] is not None else "not settled")
         assert states[r["index"]] == [want]
     # a count per pose, a marker per run around it
@@ -412,8 +412,17 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
     views = blueprint(rrd)
     assert not any(e.startswith("/sweep/initial/paths") for e in data)
     for v in views.values():
-        assert any(e == v["origin"] or e.startswith(v["origin"] + "/") for e in data), v
-    assert {v["origin"] for v in views.values()} >= {"/sweep/initial", "/sweep/settling", "/sweep/outcome", "/docs/run"}
+        assert any(e == v["origin"] or e.startswith(v["origin"].rstrip("/") + "/") for e in data), v
+    assert {v["origin"] for v in views.values()} >= {"/sweep/initial", "/sweep/settling", "/", "/docs/run"}
+    # a colour per series, none near another (they were two near-identical light blues)
+    colours = [data[e]["SeriesPoints:colors"][-1][1][0] >> 8 for e in data if e.startswith("/sweep/metrics/energy/")]
+    rgb = np.array([((c >> 16) & 255, (c >> 8) & 255, c & 255) for c in colours], dtype=float)
+    assert len(rgb) == 2 and np.linalg.norm(rgb[0] - rgb[1]) > 80
+    # the bands count their runs: "never settled (n)", "failed (n)"
+    bands = dict((t.rsplit(" (", 1)[0], int(t.rsplit("(", 1)[1].rstrip(")"))) for _, t in
+                 labels_at(data, "/sweep/settling/axes/band_labels"))
+    assert bands == {"never settled": sum(r["status"] == "ok" and r["settling_time"] is None for r in rows),
+                     "failed": sum(r["status"] != "ok" for r in rows)}
     summary = data["/docs/sweep"]["TextDocument:text"][-1][1][0].splitlines()
     for i, line in enumerate(summary[:-1]):
         if line.startswith("|") and summary[i + 1].startswith("|---"):
@@ -506,6 +515,6 @@ def test_recording_package_is_small_modules_without_an_import_loop():
         if f.stem != "__init__":
             assert "__init__" not in deps and None not in deps, f.name
         graph[f.stem] = deps - {f.stem}
-    assert set(graph) >= {"sinks", "style", "scene", "layout", "run", "charts", "sweep", "session"}
+    assert set(graph) >= {"sinks", "style", "scene", "layout", "run", "plot2d", "charts", "sweep", "session"}
     order = list(graphlib.TopologicalSorter(graph).static_order())  # raises CycleError on a loop
     assert order.index("sinks") < order.index("run") and order[-1] == "__init__"

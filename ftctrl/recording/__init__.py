@@ -8,7 +8,8 @@ into a plant. Its modules, each importing only those above it:
 - :mod:`~ftctrl.recording.scene`: the robots, paths and failure markers in 3D;
 - :mod:`~ftctrl.recording.layout`: the viewer layout of a run (blueprint);
 - :mod:`~ftctrl.recording.run`: :class:`Recorder`, one run or ladder on the ``sim_time`` timeline;
-- :mod:`~ftctrl.recording.charts`: a sweep's 2D charts; :mod:`~ftctrl.recording.sweep`:
+- :mod:`~ftctrl.recording.plot2d`: a 2D chart from rerun's primitives; :mod:`~ftctrl.recording.charts`:
+  a sweep's charts; :mod:`~ftctrl.recording.sweep`:
   :class:`SweepRecorder`, a sweep on the ``run`` timeline;
 - :mod:`~ftctrl.recording.session`: :func:`session`, how a command sets one up and tears it down.
 """

@@ -10,98 +10,9 @@ import math
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
+from .plot2d import CANVAS, INK, Chart, finite, fmt_value, nice_ticks, num, outcome, pose_key, pose_of, z0_magnitude
 from .style import OUTCOMES, STATUS_COLOURS
-
-INK = (200, 200, 200)
-CANVAS = 1000.0  # chart size in scene units
-
-
-class Chart:
-    """A 2D chart drawn with rerun primitives: data (x, y) -> scene (X, -Y), so that y grows
-    upwards in rerun's 2D view, whose y axis points down. ``xlog``: log10 x axis."""
-
-    def __init__(self, x: tuple[float, float], y: tuple[float, float], width: float, height: float, xlog: bool = False):
-        self.xlog = xlog
-        self.x0, self.x1 = (math.log10(x[0]), math.log10(x[1])) if xlog else x
-        self.y0, self.y1 = y
-        self.width, self.height = width, height
-
-    def to(self, x, y) -> np.ndarray:
-        """Scene coordinates (n, 2) of data points."""
-        x = np.log10(np.asarray(x, dtype=float)) if self.xlog else np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        sx = (x - self.x0) / (self.x1 - self.x0) * self.width
-        sy = (y - self.y0) / (self.y1 - self.y0) * self.height
-        return np.column_stack([sx, -sy])
-
-    def bounds(self, left: float = 150.0) -> rrb.VisualBounds2D:
-        return rrb.VisualBounds2D(x_range=[-left, self.width + 60.0], y_range=[-self.height - 90.0, 120.0])
-
-    def furniture(self, rec, root: str, xlabel: str, ylabel: str, yticks=None, title: str = "") -> None:
-        """Frame, grid, tick labels and axis labels under ``root/axes`` (static)."""
-        W, H = self.width, self.height
-        frame = [[(0, 0), (W, 0), (W, -H), (0, -H), (0, 0)]]
-        xt = decade_ticks(self.x0, self.x1) if self.xlog else nice_ticks(self.x0, self.x1)
-        yt = yticks if yticks is not None else nice_ticks(self.y0, self.y1)
-        grid, pos, labels = [], [], []
-        for v in xt:
-            p = self.to([10**v if self.xlog else v], [self.y0])[0]
-            grid.append([(p[0], 0), (p[0], -H)])
-            pos.append((p[0], 18.0))
-            labels.append(_num(10**v) if self.xlog else _num(v))
-        for v in yt:
-            p = self.to([10**self.x0 if self.xlog else self.x0], [v])[0]
-            grid.append([(0, p[1]), (W, p[1])])
-            pos.append((-45.0, p[1] - 8.0))
-            labels.append(_num(v))
-        pos += [(W / 2, 40.0), (-45.0, -H - 40.0)] + ([(W / 2, -H - 55.0)] if title else [])
-        labels += [xlabel, ylabel] + ([title] if title else [])
-        rec.log(f"{root}/axes/grid", rr.LineStrips2D(grid, colors=[(70, 70, 70)], radii=rr.Radius.ui_points(0.5)), static=True)
-        rec.log(f"{root}/axes/frame", rr.LineStrips2D(frame, colors=[INK], radii=rr.Radius.ui_points(1.0)), static=True)
-        rec.log(
-            f"{root}/axes/labels",
-            rr.Points2D(pos, labels=labels, colors=[INK], radii=rr.Radius.ui_points(0.1), show_labels=True),
-            static=True,
-        )
-
-
-def nice_ticks(lo: float, hi: float, n: int = 5) -> list[float]:
-    """About ``n`` round tick values (1, 2, 5 x 10^k) within [lo, hi]."""
-    if not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
-        return [lo] if math.isfinite(lo) else []
-    raw = (hi - lo) / n
-    mag = 10 ** math.floor(math.log10(raw))
-    step = next(m * mag for m in (1, 2, 5, 10) if m * mag >= raw)
-    first = math.ceil(lo / step - 1e-9) * step
-    out, v = [], first
-    while v <= hi + 1e-9 * step:
-        out.append(round(v, 12))
-        v += step
-    return out
-
-
-def decade_ticks(lo: float, hi: float) -> list[float]:
-    """The integer exponents within [lo, hi] (log10 units)."""
-    return [float(k) for k in range(math.ceil(lo - 1e-9), math.floor(hi + 1e-9) + 1)]
-
-
-def _num(v: float) -> str:
-    if v == 0:
-        return "0"
-    if abs(v) >= 1e4 or abs(v) < 1e-3:
-        return f"{v:.0e}"
-    return f"{v:.4g}"
-
-
-def fmt_value(v) -> str:
-    return f"{v:.4g}" if isinstance(v, float) else str(v)
-
-
-def finite(v) -> float:
-    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
-
 
 
 class SweepCharts:
@@ -163,7 +74,7 @@ class SweepCharts:
             rho = self._rho(self.rmin * 10**k)
             rings.append(np.column_stack([rho * np.cos(ang), -rho * np.sin(ang)]) * CANVAS / 2 + [CANVAS / 2, -CANVAS / 2])
             pos.append((CANVAS / 2 + 40.0, -CANVAS / 2 + rho * CANVAS / 2 - 12.0))  # on the -y axis, one below the other
-            labels.append(f"{_num(self.rmin * 10**k)} m")
+            labels.append(f"{num(self.rmin * 10**k)} m")
         c = (CANVAS / 2, -CANVAS / 2)
         axes = [[(0, c[1]), (CANVAS, c[1])], [(c[0], 0), (c[0], -CANVAS)]]
         pos += [(CANVAS + 25, c[1]), (c[0], -CANVAS - 25), (CANVAS / 2, 55.0)]
@@ -225,18 +136,23 @@ class SweepCharts:
             rr.LineStrips2D(lines, colors=[(110, 110, 110)], radii=rr.Radius.ui_points(0.5)),
             static=True,
         )
+        self._band_labels(chart, {})
+        return chart
+
+    def _band_labels(self, chart, totals: dict[str, int]) -> None:
+        """"never settled (n)" and "failed (n)" right of the chart, beside their bands."""
+        bands = [(self.horizon * 1.07, "never settled", "not settled"), (self.horizon * 1.15, "failed", "failed")]
         self.rec.log(
             "sweep/settling/axes/band_labels",
             rr.Points2D(
-                [(-70.0, chart.to([x[0]], [y])[0][1] - 8) for y, _ in bands],
-                labels=[t for _, t in bands],
-                colors=[(240, 170, 30), (220, 40, 40)],
+                [(chart.width + 105.0, chart.to([10**chart.x0 if chart.xlog else chart.x0], [y])[0][1]) for y, _, _ in bands],
+                labels=[f"{t} ({totals.get(o, 0)})" for _, t, o in bands],
+                colors=[STATUS_COLOURS["not settled"], STATUS_COLOURS["failed"]],
                 radii=rr.Radius.ui_points(0.1),
                 show_labels=True,
             ),
             static=True,
         )
-        return chart
 
     def _read_path(self, r: dict) -> None:
         if len(self._paths) >= self.max_paths or self.initial_chart is None:
@@ -323,6 +239,7 @@ class SweepCharts:
         """Settling time against |z(0)| per series, and the fixed-time bound of each series."""
         rec = self.rec
         sc = self.settling_chart
+        self._series_seen.update(self.series(row["plant"], r["labels"]) for r in runs for row in r["rows"])
         by2: dict[str, list] = {}
         bounds: dict[str, set] = {}
         colours: dict[str, tuple] = {}
@@ -335,7 +252,7 @@ class SweepCharts:
                 s = self.series(row["plant"], r["labels"])
                 st = row["metrics"].get("settling_time")
                 o = outcome(row)
-                y = st if o == "settled" else self.horizon * (1.07 if o == "not settled" else 1.15)
+                y = st if o == "settled" else self._band_y(o, s)
                 by2.setdefault(s, []).append((mag, y, self.colour(row["plant"], r["labels"]), f"#{r['index']} {s}: {o}"))
                 colours[s] = self.colour(row["plant"], r["labels"])
                 b = finite(row["metrics"].get("fixed_time_bound"))
@@ -354,6 +271,46 @@ class SweepCharts:
                 ),
                 static=True,
             )
+        self._band_counts(sc, by2)
+        self._bound_lines(sc, bounds, colours)
+
+    def _band_y(self, o: str, s: str) -> float:
+        """Height of a run that never settled or failed: its band, a series a little apart from
+        the next so that the series' markers do not hide one another."""
+        names = sorted({*self._series_seen})
+        k = names.index(s) if s in names else 0
+        spread = 0.012 * self.horizon * (k - (len(names) - 1) / 2)
+        return self.horizon * (1.07 if o == "not settled" else 1.15) + spread
+
+    def _band_counts(self, sc, by2) -> None:
+        """How many runs lie in each band: a total beside the band, and a count at each |z(0)|
+        (up to 12 of them) so that markers drawn on top of one another are still counted."""
+        totals: dict[str, int] = {}
+        at: dict[tuple[str, float], int] = {}
+        for items in by2.values():
+            for mag, _, _, text in items:
+                o = text.rsplit(": ", 1)[1]
+                if o != "settled":
+                    totals[o] = totals.get(o, 0) + 1
+                    at[(o, round(mag, 9))] = at.get((o, round(mag, 9)), 0) + 1
+        self._band_labels(sc, totals)
+        mags = {m for _, m in at}
+        pos, labels = [], []
+        if len(mags) <= 12:
+            for (o, mag), n in sorted(at.items()):
+                y = self.horizon * (1.07 if o == "not settled" else 1.15)
+                p = sc.to([mag], [y])[0]
+                pos.append((p[0] + 28.0, p[1]))
+                labels.append(f"{n}")
+        self.rec.log(
+            "sweep/settling/band_counts",
+            rr.Points2D(pos, labels=labels, colors=[INK], radii=rr.Radius.ui_points(0.1), show_labels=True),
+            static=True,
+        )
+
+    def _bound_lines(self, sc, bounds, colours) -> None:
+        """The fixed-time bound of each series as a line, the series sharing a bound named on it."""
+        rec = self.rec
         by_value: dict[float, list[str]] = {}
         for s_, bs in bounds.items():
             who = s_.split("/", 1)[1] if "/" in s_ else s_
@@ -421,7 +378,7 @@ class SweepCharts:
                     for row in r["rows"]:
                         st = row["metrics"].get("settling_time")
                         o = outcome(row)
-                        ys.append(st if o == "settled" else self.horizon * (1.07 if o == "not settled" else 1.15))
+                        ys.append(st if o == "settled" else self._band_y(o, self.series(row["plant"], r["labels"])))
                     centres = ch.to([mag] * len(ys), ys)
                     rad = 12.0
                 idx.append(int(r["index"]))
@@ -441,24 +398,3 @@ class SweepCharts:
             )
 
     # --- summary, blueprint --------------------------------------------------------------------
-
-
-def outcome(row: dict) -> str:
-    """``settled`` (within the tolerance by the end), ``not settled`` or ``failed``."""
-    if row["status"] != "ok":
-        return "failed"
-    return "settled" if row["metrics"].get("settling_time") is not None else "not settled"
-
-
-def z0_magnitude(x0: float, y0: float, th0: float) -> float:
-    """|z(0)| of the chained state (8): |(x0, y0, tan theta0)|."""
-    return math.sqrt(x0 * x0 + y0 * y0 + math.tan(th0) ** 2)
-
-
-def pose_of(spec) -> tuple[float, float, float]:
-    ini = (spec.plain.get("initial") if spec is not None else None) or {}
-    return tuple(float(ini.get(k, 0.0)) for k in ("x", "y", "theta"))
-
-
-def pose_key(p) -> tuple[float, float, float]:
-    return tuple(round(v, 9) for v in p)

@@ -35,9 +35,10 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .charts import SweepCharts, finite, fmt_value, outcome, pose_key, pose_of
+from .charts import SweepCharts
+from .plot2d import finite, fmt_value, outcome, pose_key, pose_of
 from .sinks import Sink
-from .style import OUTCOMES, STATUS_COLOURS, mix, nice_range, yaml_text
+from .style import OUTCOMES, STATUS_COLOURS, nice_range, yaml_text
 
 SWEEP_METRICS = (
     "settling_time",
@@ -63,18 +64,23 @@ METRIC_UNITS = {
     "time_in_saturation": "s",
 }
 # hues of the main-axis values: none of them green, orange or red (the outcome colours)
-SERIES_HUES = (
+# one colour per series (plant and main-axis value), none of them green, orange or red (the outcome colours)
+SERIES_COLOURS = (
     (70, 130, 230),
-    (170, 100, 240),
-    (40, 190, 200),
-    (230, 100, 190),
-    (200, 180, 60),
-    (150, 150, 150),
-    (120, 200, 255),
-    (180, 130, 90),
+    (190, 110, 250),
+    (40, 200, 210),
+    (240, 110, 200),
+    (220, 210, 80),
+    (160, 160, 160),
+    (120, 80, 180),
+    (170, 120, 80),
+    (150, 220, 255),
+    (90, 110, 120),
 )
+OUTCOME_LABELS = {"settled": "ok", "not settled": "open", "failed": "FAIL"}  # short: a lane's segment is one run wide
 PLANT_MARKERS = ("circle", "square", "diamond", "up", "down", "cross")
 LIVE_FLUSH_S = 2.0
+SPLIT_RATIO = 100.0  # a metric's panel splits per plant when the plants' largest values differ more than this
 
 
 class SweepRecorder(Sink, SweepCharts):
@@ -103,6 +109,7 @@ class SweepRecorder(Sink, SweepCharts):
         self._styled: set = set()
         self._paths: dict[str, np.ndarray] = {}  # run_id -> scene polyline
         self._bp_key = None
+        self._series_seen: set[str] = set()  # series names so far (their order spreads a band's markers)
         if not self.enabled:
             return
         self._open(f"sweep-{sweep.name}", out_dir, "sweep.rrd", self.blueprint)
@@ -117,11 +124,9 @@ class SweepRecorder(Sink, SweepCharts):
 
     def colour(self, plant: str, labels: dict) -> tuple[int, int, int]:
         v = labels.get(self.primary) if self.primary else None
-        hue = SERIES_HUES[(self.values.index(v) if v in self.values else 0) % len(SERIES_HUES)]
-        plants = self.plants if len(self.plants) > 1 else [plant]
-        i = plants.index(plant) if plant in plants else 0
-        pale = 0.0 if len(plants) == 1 else 0.45 * (1 - i / (len(plants) - 1))
-        return tuple(mix(hue, f=pale))
+        j = self.values.index(v) if v in self.values else 0
+        i = self.plants.index(plant) if plant in self.plants else 0
+        return SERIES_COLOURS[(i * max(1, len(self.values)) + j) % len(SERIES_COLOURS)]
 
     def marker(self, plant: str) -> str:
         return PLANT_MARKERS[(self.plants.index(plant) if plant in self.plants else 0) % len(PLANT_MARKERS)]
@@ -201,13 +206,13 @@ class SweepRecorder(Sink, SweepCharts):
         for r, _, s in self._rows(self._records.values()):
             mine.setdefault(s, set()).add(int(r["index"]))
         for s, items in by.items():
-            ent = f"sweep/outcome/{s}"
+            ent = s  # the lane is labelled with its entity path: the series' name itself
             if ent not in self._styled:
                 rec.log(
                     ent,
                     rr.StateConfiguration(
                         values=[*OUTCOMES, ""],
-                        labels=[*OUTCOMES, ""],
+                        labels=[*(OUTCOME_LABELS[o] for o in OUTCOMES), ""],
                         colors=[*(STATUS_COLOURS[o] for o in OUTCOMES), (0, 0, 0, 0)],
                         visible=[True, True, True, False],
                     ),
@@ -317,27 +322,31 @@ class SweepRecorder(Sink, SweepCharts):
         return "\n".join(lines) + "\n"
 
     def metric_ranges(self) -> dict[str, tuple[tuple[float, float], int]]:
-        """Per metric: the y range (robust: 2nd-98th percentile when outliers would flatten the
-        panel) and how many values lie off it."""
+        """Per metric panel: the y range (robust: 2nd-98th percentile when outliers would flatten
+        the panel) and how many values lie off it. A panel is a metric (key ``<metric>``), or one
+        per plant (``<metric>/<plant>``) when the plants' largest values differ more than
+        :data:`SPLIT_RATIO`-fold (energy: the ideal plant's ~1e2 beside MuJoCo's up to 1e7, which
+        would put every ideal run on the zero line)."""
         out = {}
-        n_series = len({s for _, _, s in self._rows(self._records.values())})
+        rows = list(self._rows(self._records.values()))
+        n_series = len({s for _, _, s in rows})
         for m in SWEEP_METRICS:
-            v = np.array([finite(row["metrics"].get(m)) for _, row, _ in self._rows(self._records.values())])
-            v = v[np.isfinite(v)]
-            if not v.size:
+            per: dict[str, np.ndarray] = {}
+            for _, row, _ in rows:
+                per.setdefault(row["plant"], []).append(finite(row["metrics"].get(m)))
+            per = {p: np.asarray(v)[np.isfinite(v)] for p, v in per.items()}
+            per = {p: v for p, v in per.items() if v.size}
+            if not per:
                 continue
-            lo, hi = float(v.min()), float(v.max())
-            qlo, qhi = (float(q) for q in np.percentile(v, [2, 98]))
-            off = 0
-            if qhi > qlo and hi - lo > 3 * (qhi - qlo):
-                span = qhi - qlo
-                lo, hi = qlo - 0.1 * span, qhi + 0.1 * span
-                off = int(np.sum((v < lo) | (v > hi)))
-            out[m] = (nice_range(lo, hi, headroom=0.1 * n_series), off)
+            tops = [float(np.max(np.abs(v))) for v in per.values()]
+            split = len(per) > 1 and max(tops) > SPLIT_RATIO * max(min(tops), 1e-12)
+            groups = {f"{m}/{p}": v for p, v in per.items()} if split else {m: np.concatenate(list(per.values()))}
+            for key, v in groups.items():
+                out[key] = _robust_range(v, headroom=0.1 * (n_series if not split else max(1, len(self.values))))
         return out
 
-    def blueprint(self, ranges=None) -> rrb.Blueprint:
-        ranges = ranges or {}
+    def _left(self) -> list:
+        """The charts (initial poses, settling time against |z(0)|), stacked."""
         left = []
         if getattr(self, "initial_chart", None) is not None:
             left.append(
@@ -353,54 +362,68 @@ class SweepRecorder(Sink, SweepCharts):
             left.append(
                 rrb.Spatial2DView(
                     origin="sweep/settling",
-                    name="settling time against |z(0)|, lines: fixed-time bound",
+                    name="settling time against |z(0)| (lines: fixed-time bound; top bands: never settled, failed)",
                     visual_bounds=self.settling_chart.bounds(left=170.0),
                     rulers=False,
                 )
             )
-        left.append(
-            rrb.Tabs(
-                rrb.TextDocumentView(origin="docs/run", name="run under the cursor"),
-                rrb.TextDocumentView(origin="docs/sweep", name="sweep summary"),
-                *([rrb.TextLogView(origin="events", name="failures")] if "events" in self._styled else []),
-            )
-        )
-        logged = [
-            m for m in SWEEP_METRICS if any(isinstance(e, str) and e.startswith(f"sweep/metrics/{m}/") for e in self._styled)
-        ]
+        return left
 
-        def view(m):
-            (rng, off) = ranges.get(m, (None, 0))
-            unit = METRIC_UNITS.get(m)
-            name = f"{m}" + (f" [{unit}]" if unit else "") + " per run" + (f" ({off} off-scale: robust range)" if off else "")
-            return rrb.TimeSeriesView(
-                origin=f"sweep/metrics/{m}",
-                name=name,
-                axis_y=rrb.ScalarAxis(range=rng, zoom_lock=False) if rng else None,
-                plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop, visible=True),
-            )
+    def _metric_views(self, ranges) -> list:
+        """One time-series view per metric panel (:meth:`metric_ranges`), the run index spanning
+        one run past each end (a marker at the first or last run is drawn whole)."""
+        n = max(len(self.sweep.runs), 1)
+        span = rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seq=-1), end=rrb.TimeRangeBoundary.absolute(seq=n))
+        self._run_axis = rrb.TimeAxis(view_range=span, link=rrb.components.LinkAxis.Independent)
+        styled = [e for e in self._styled if isinstance(e, str)]
+        logged = [m for m in SWEEP_METRICS if any(e.startswith(f"sweep/metrics/{m}/") for e in styled)]
+        views = []
+        for m in logged:
+            keys = [k for k in ranges if k == m or k.startswith(m + "/")] or [m]
+            for key in keys:
+                rng, off = ranges.get(key, (None, 0))
+                unit = METRIC_UNITS.get(m)
+                who = f" ({key.split('/', 1)[1]} only)" if "/" in key else ""
+                name = f"{m}" + (f" [{unit}]" if unit else "") + f" per run{who}"
+                name += f", {off} off-scale (robust range)" if off else ""
+                views.append(
+                    rrb.TimeSeriesView(
+                        origin=f"sweep/metrics/{key}",
+                        name=name,
+                        axis_x=self._run_axis,
+                        axis_y=rrb.ScalarAxis(range=rng, zoom_lock=False) if rng else None,
+                        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop, visible=True),
+                    )
+                )
+        return views
 
+    def blueprint(self, ranges=None) -> rrb.Blueprint:
+        """Three columns: the charts; the outcome lanes over the metric panels (settling time in
+        view, the others in tabs); the documents (run under the cursor, summary, failures) in full
+        height, so that none sits below the fold."""
+        ranges = ranges or {}
+        metrics = self._metric_views(ranges)
+        lanes = [f"+ /{p}/**" for p in self.plants] or ["+ /ideal/**"]
         right = [
             rrb.StateTimelineView(
-                origin="sweep/outcome", name="outcome per run and series: green settled, orange not settled, red failed"
+                origin="/",
+                contents=lanes,
+                name="outcome per run (a lane per plant/" + (self.primary or "series") + "): "
+                "ok settled (green), open not settled (orange), FAIL failed (red)",
+                time_view=self._run_axis,
             )
         ]
-        shares = [2]
-        if "settling_time" in logged:
-            right.append(view("settling_time"))
-            shares.append(2)
-        rest = [view(m) for m in logged if m != "settling_time"]
-        if rest:
-            right.append(rrb.Tabs(*rest))
-            shares.append(2)
-        return rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Vertical(*left, row_shares=[2] * (len(left) - 1) + [1.2]),
-                rrb.Vertical(*right, row_shares=shares),
-                column_shares=[1, 1],
-            ),
-            collapse_panels=True,
+        first = [v for v in metrics if str(v.origin).endswith("settling_time")]
+        rest = [v for v in metrics if v not in first]
+        right += first + ([rrb.Tabs(*rest)] if rest else [])
+        docs = rrb.Tabs(
+            rrb.TextDocumentView(origin="docs/run", name="run under the cursor"),
+            rrb.TextDocumentView(origin="docs/sweep", name="sweep summary"),
+            *([rrb.TextLogView(origin="events", name="failures")] if "events" in self._styled else []),
         )
+        cols = [rrb.Vertical(*left) for left in [self._left()] if left]
+        cols += [rrb.Vertical(*right, row_shares=[1.3] + [2] * (len(right) - 1)), docs]
+        return rrb.Blueprint(rrb.Horizontal(*cols, column_shares=[1.1, 1.3, 0.8][-len(cols):]), collapse_panels=True)
 
     def _send_blueprint(self, ranges=None) -> None:
         key = (tuple(sorted(e for e in self._styled if isinstance(e, str))), repr(ranges))
@@ -416,6 +439,19 @@ class SweepRecorder(Sink, SweepCharts):
         self.rec.log("docs/sweep", rr.TextDocument(self.summary(), media_type=rr.MediaType.MARKDOWN), static=True)
         self._send_blueprint(self.metric_ranges())
         self.close()
+
+
+def _robust_range(v: np.ndarray, headroom: float) -> tuple[tuple[float, float], int]:
+    """The y range of values ``v`` (2nd-98th percentile, padded, when outliers would flatten the
+    panel) and how many lie off it."""
+    lo, hi = float(v.min()), float(v.max())
+    qlo, qhi = (float(q) for q in np.percentile(v, [2, 98]))
+    off = 0
+    if qhi > qlo and hi - lo > 3 * (qhi - qlo):
+        span = qhi - qlo
+        lo, hi = qlo - 0.1 * span, qhi + 0.1 * span
+        off = int(np.sum((v < lo) | (v > hi)))
+    return nice_range(lo, hi, headroom=headroom), off
 
 
 def _poses(runs) -> list[tuple[float, float, float]]:
