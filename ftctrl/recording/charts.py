@@ -145,7 +145,7 @@ class SweepCharts:
         self.rec.log(
             "sweep/settling/axes/band_labels",
             rr.Points2D(
-                [(chart.width + 105.0, chart.to([10**chart.x0 if chart.xlog else chart.x0], [y])[0][1]) for y, _, _ in bands],
+                [(chart.width + 85.0, chart.to([10**chart.x0 if chart.xlog else chart.x0], [y])[0][1]) for y, _, _ in bands],
                 labels=[f"{t} ({totals.get(o, 0)})" for _, t, o in bands],
                 colors=[STATUS_COLOURS["not settled"], STATUS_COLOURS["failed"]],
                 radii=rr.Radius.ui_points(0.1),
@@ -301,7 +301,7 @@ class SweepCharts:
                 y = self.horizon * (1.07 if o == "not settled" else 1.15)
                 p = sc.to([mag], [y])[0]
                 pos.append((p[0] + 28.0, p[1]))
-                labels.append(f"{n}")
+                labels.append(f"x{n}")
         self.rec.log(
             "sweep/settling/band_counts",
             rr.Points2D(pos, labels=labels, colors=[INK], radii=rr.Radius.ui_points(0.1), show_labels=True),

@@ -42,7 +42,7 @@ def run_blueprint(rec, ranges: dict[str, tuple[float, float]] | None = None) -> 
 
     cx, cy, half = rec.scene.box()  # looking north-east from the south-west, from above
     eye = rrb.EyeControls3D(
-        position=(cx - 0.9 * half, cy - 2.2 * half, 1.9 * half), look_target=(cx, cy, 0.0), eye_up=(0.0, 0.0, 1.0)
+        position=(cx - 0.7 * half, cy - 1.8 * half, 1.5 * half), look_target=(cx, cy, 0.0), eye_up=(0.0, 0.0, 1.0)
     )
     names = ", ".join(rec.plants)
     heading = f"robot ({names}; " + ("earlier plants translucent; " if len(rec.plants) > 1 else "") + "red: a failure, named)"

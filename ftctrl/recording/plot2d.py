@@ -33,7 +33,7 @@ class Chart:
         return np.column_stack([sx, -sy])
 
     def bounds(self, left: float = 150.0) -> rrb.VisualBounds2D:
-        return rrb.VisualBounds2D(x_range=[-left, self.width + 210.0], y_range=[-self.height - 140.0, 130.0])
+        return rrb.VisualBounds2D(x_range=[-left, self.width + 260.0], y_range=[-self.height - 140.0, 130.0])
 
     def furniture(self, rec, root: str, xlabel: str, ylabel: str, yticks=None, title: str = "") -> None:
         """Frame, grid, tick labels and axis labels under ``root/axes`` (static)."""

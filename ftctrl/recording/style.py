@@ -99,7 +99,7 @@ OVERLAY_COLOURS = (
     (44, 160, 44),
     (148, 103, 189),
     (255, 127, 14),
-    (255, 230, 90),
+    (120, 120, 255),
     (140, 86, 75),
     (227, 119, 194),
     (188, 189, 34),
@@ -166,7 +166,8 @@ def fit_tables(markdown: str, max_cols: int = 7) -> str:
         if n <= max_cols or len(rows) < 2:
             out += lines[i:j]
         else:
-            per = max_cols - 1
+            parts = -(-(n - 1) // (max_cols - 1))  # as few tables as fit, of even widths
+            per = -(-(n - 1) // parts)
             for k, start in enumerate(range(1, n, per)):
                 cols = [0, *range(start, min(n, start + per))]
                 if k:

@@ -422,7 +422,8 @@ class SweepRecorder(Sink, SweepCharts):
             *([rrb.TextLogView(origin="events", name="failures")] if "events" in self._styled else []),
         )
         cols = [rrb.Vertical(*left) for left in [self._left()] if left]
-        cols += [rrb.Vertical(*right, row_shares=[1.3] + [2] * (len(right) - 1)), docs]
+        lanes_share = 0.5 + 0.35 * max(len(self.values), 1) * max(len(self.plants), 1)  # every lane in view
+        cols += [rrb.Vertical(*right, row_shares=[min(lanes_share, 3.0)] + [2] * (len(right) - 1)), docs]
         return rrb.Blueprint(rrb.Horizontal(*cols, column_shares=[1.1, 1.3, 0.8][-len(cols):]), collapse_panels=True)
 
     def _send_blueprint(self, ranges=None) -> None:
