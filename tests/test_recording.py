@@ -60,8 +60,8 @@ def blueprint(path):
         last = {c: rb.column(c).to_pylist()[-1] for c in rb.schema.names if c.split(":")[0] in (
             "ViewBlueprint", "ScalarAxis", "PlotLegend")}
         if m.group(3) is None:
-            v.update(cls=last["ViewBlueprint:class_identifier"][0], origin="/" + last["ViewBlueprint:space_origin"][0].lstrip("/"),
-                     name=last["ViewBlueprint:display_name"][0])
+            origin = "/" + last["ViewBlueprint:space_origin"][0].lstrip("/")
+            v.update(cls=last["ViewBlueprint:class_identifier"][0], origin=origin, name=last["ViewBlueprint:display_name"][0])
         elif m.group(3) == "ScalarAxis":
             v["range"] = last["ScalarAxis:range"][0]
         elif m.group(3) == "PlotLegend":
@@ -518,3 +518,29 @@ def test_recording_package_is_small_modules_without_an_import_loop():
     assert set(graph) >= {"sinks", "style", "scene", "layout", "run", "plot2d", "charts", "sweep", "session"}
     order = list(graphlib.TopologicalSorter(graph).static_order())  # raises CycleError on a loop
     assert order.index("sinks") < order.index("run") and order[-1] == "__init__"
+
+
+def test_session_checks_the_mode_first_and_closes_the_sink_on_an_error(tmp_path):
+    # session(): a bad mode is one ConfigError naming --rerun, before a recorder exists; an error
+    # inside the body closes the file, which stays readable (everything logged so far is in it)
+    from ftctrl import outputs, scenario
+    from ftctrl.config import ConfigError
+    from ftctrl.recording import Recorder, session
+    from ftctrl.resources import resolve_scenario
+
+    scn = scenario.load(resolve_scenario("minimal"), ["duration=0.2"])
+    od = outputs.claim(tmp_path / "o", "run", names=["summary.json"])
+    made = []
+    with pytest.raises(ConfigError, match="--rerun"), od, session("sav:x", od, False, made.append, "recording.rrd"):
+        pass
+    assert made == []
+    od = outputs.claim(tmp_path / "o2", "run", names=["summary.json"])
+    with pytest.raises(RuntimeError, match="boom"), od, session(
+        "save", od, False, lambda m: Recorder(m, od.path, scn, ["ideal"], max_rate=0.0), "recording.rrd"
+    ) as rec:
+        assert rec.rel == "recording.rrd"
+        rec.observer("ideal")({"t": np.arange(5) * 0.04, "x": np.ones(5), "y": np.zeros(5), "theta": np.zeros(5)})
+        rec._flush("ideal")
+        raise RuntimeError("boom")
+    data = read(tmp_path / "o2" / "recording.rrd")
+    assert len(series(data, "/series/states/ideal")[0]) == 5
