@@ -60,8 +60,8 @@ def blueprint(path):
         last = {c: rb.column(c).to_pylist()[-1] for c in rb.schema.names if c.split(":")[0] in (
             "ViewBlueprint", "ScalarAxis", "PlotLegend")}
         if m.group(3) is None:
-            v.update(cls=last["ViewBlueprint:class_identifier"][0], origin="/" + last["ViewBlueprint:space_origin"][0],
-                     name=last["ViewBlueprint:display_name"][0])
+            origin = "/" + last["ViewBlueprint:space_origin"][0].lstrip("/")
+            v.update(cls=last["ViewBlueprint:class_identifier"][0], origin=origin, name=last["ViewBlueprint:display_name"][0])
         elif m.group(3) == "ScalarAxis":
             v["range"] = last["ScalarAxis:range"][0]
         elif m.group(3) == "PlotLegend":
@@ -113,10 +113,17 @@ def test_metrics_document_is_a_markdown_table_that_renders_and_explains_itself(t
                      "--rerun", f"save:{rrd}"]) == 0
     text = read(rrd)["/docs/metrics"]["TextDocument:text"][-1][1][0]
     lines = text.splitlines()
-    head = next(i for i, line in enumerate(lines) if line.startswith("|"))
-    assert re.fullmatch(r"\|(---\|)+", lines[head + 1])
-    n = md_cells(lines[head])
-    assert n == md_cells(lines[head + 1]) == md_cells(lines[head + 2]) == 12
+    heads = [i for i, line in enumerate(lines) if line.startswith("|") and not lines[i - 1].startswith("|")]
+    columns = []
+    for head in heads:  # the run table split to fit the panel: each table renders, none wider than 6 cells
+        assert re.fullmatch(r"\|(---\|)+", lines[head + 1])
+        n = md_cells(lines[head])
+        assert n == md_cells(lines[head + 1]) == md_cells(lines[head + 2]) <= 6
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", lines[head].strip().strip("|"))]
+        assert cells[0] == "plant"  # each names its rows
+        columns += cells[1:]
+    assert len(heads) >= 2 and len(columns) == len(set(columns)) == 11  # every column of the run table, once
+    head = heads[0]
     # the run never settles (y stays near 1): said plainly, and the columns are explained
     assert "never settled" in lines[head + 2] and "bound[s]" in text and "energy" in text.split("\n\n", 1)[1]
     out = capsys.readouterr().out
@@ -192,6 +199,38 @@ def test_panels_are_readable_and_a_failure_is_marked(tmp_path):
     ideal = data["/series/states/ideal"]["SeriesLines:colors"][-1][1]
     physics = data["/series/states/mujoco"]["SeriesLines:colors"][-1][1]
     assert ideal != physics  # plants told apart too (the ideal ghost paler and thinner)
+    # every event has its own level: T1 is information, the failure an error that names its plant
+    texts = [v[0] for _, v in data["/events"]["TextLog:text"]]
+    levels = [v[0] for _, v in data["/events"]["TextLog:level"]]
+    assert len(texts) == len(levels)
+    level = dict(zip(texts, levels))
+    assert [level[t] for t in texts if t.startswith("T1 = 4 s")] == ["INFO"]
+    assert [level[t] for t in texts if "FAILED" in t] == ["ERROR"]
+    assert all(level[t] == "INFO" for t in texts if "FAILED" not in t)
+    # the failure is named after its plant where it is marked: the plots' legend and the 3D label
+    name = f"mujoco failed at {fail_t:.3g} s"
+    assert data["/series/chained/failure/mujoco"]["SeriesPoints:names"][-1][1] == [name]
+    assert data["/world/mujoco/failure"]["Points3D:labels"][-1][1] == [name]
+    # the robot's own label sits above it and goes when the failure's marker takes over
+    shown = {p: data[f"/world/{p}/robot/label"]["Points3D:show_labels"] for p in ("ideal", "mujoco")}
+    assert [v for _, v in shown["ideal"]] == [True] or [v for _, v in shown["ideal"]] == [[True]]
+    assert str(shown["mujoco"][-1][1]) in ("False", "[False]")
+    assert shown["mujoco"][-1][0] * 1e-9 == pytest.approx(fail_t)
+    # one colour scheme: a plant keeps its hue in 3D and in the plots; red is for failures alone
+    def rgb(c):
+        return np.array([(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255], dtype=float)
+
+    red = np.array([230.0, 40.0, 40.0])
+    for plant in ("ideal", "mujoco"):
+        robot = rgb(data[f"/world/{plant}/robot/chassis"]["Boxes3D:colors"][-1][1][0])
+        for e in data:
+            if e.startswith("/series/") and e.endswith(f"/{plant}") and "SeriesLines:colors" in data[e]:
+                cols = [rgb(c) for c in data[e]["SeriesLines:colors"][-1][1]]
+                assert np.linalg.norm(cols[0] - robot) < 1.0, e  # the first column in the plant's own colour
+                assert all(np.linalg.norm(c - red) > 80 for c in cols), e
+    # traction: a reference line at 1 (above it the wheels cannot carry the demand)
+    _, limit = series(data, "/series/traction/limit")
+    assert limit.ravel().tolist() == [1.0, 1.0]
 
 
 def test_spawn_without_viewer_falls_back_to_saving(tmp_path, capsys, monkeypatch):
@@ -351,7 +390,7 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
     assert any(t.startswith("bound ") for _, t in labels_at(data, "/sweep/settling/bound_labels"))
     # each run's outcome, per series (plant / controller): a lane each, the state at the run index
     for r in rows:
-        states = dict(data[f"/sweep/outcome/ideal/{r['controller.name']}"]["StateChange:state"])
+        states = dict(data[f"/ideal/{r['controller.name']}"]["StateChange:state"])  # the lane's label: the series
         want = "failed" if r["status"] != "ok" else ("settled" if r["settling_time"] is not None else "not settled")
         assert states[r["index"]] == [want]
     # a count per pose, a marker per run around it
@@ -373,8 +412,17 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
     views = blueprint(rrd)
     assert not any(e.startswith("/sweep/initial/paths") for e in data)
     for v in views.values():
-        assert any(e == v["origin"] or e.startswith(v["origin"] + "/") for e in data), v
-    assert {v["origin"] for v in views.values()} >= {"/sweep/initial", "/sweep/settling", "/sweep/outcome", "/docs/run"}
+        assert any(e == v["origin"] or e.startswith(v["origin"].rstrip("/") + "/") for e in data), v
+    assert {v["origin"] for v in views.values()} >= {"/sweep/initial", "/sweep/settling", "/", "/docs/run"}
+    # a colour per series, none near another (they were two near-identical light blues)
+    colours = [data[e]["SeriesPoints:colors"][-1][1][0] >> 8 for e in data if e.startswith("/sweep/metrics/energy/")]
+    rgb = np.array([((c >> 16) & 255, (c >> 8) & 255, c & 255) for c in colours], dtype=float)
+    assert len(rgb) == 2 and np.linalg.norm(rgb[0] - rgb[1]) > 80
+    # the bands count their runs: "never settled (n)", "failed (n)"
+    bands = dict((t.rsplit(" (", 1)[0], int(t.rsplit("(", 1)[1].rstrip(")"))) for _, t in
+                 labels_at(data, "/sweep/settling/axes/band_labels"))
+    assert bands == {"never settled": sum(r["status"] == "ok" and r["settling_time"] is None for r in rows),
+                     "failed": sum(r["status"] != "ok" for r in rows)}
     summary = data["/docs/sweep"]["TextDocument:text"][-1][1][0].splitlines()
     for i, line in enumerate(summary[:-1]):
         if line.startswith("|") and summary[i + 1].startswith("|---"):
@@ -438,3 +486,61 @@ def test_gap_recording_overlays_every_rung(tmp_path, capsys):
     assert views["/series/states/x"]["legend"] == 2 and "legend" in views["/series/states/y"]
     text = data["/docs/metrics"]["TextDocument:text"][-1][1][0]
     assert all(f"| {rung} |" in text for rung in ran)  # the run table names the rungs
+
+
+def test_recording_package_is_small_modules_without_an_import_loop():
+    # ftctrl/recording/: no module over 500 lines, no function over 80, and the modules' imports
+    # of one another form no cycle (none imports the package itself, which re-exports them all)
+    import ast
+    import graphlib
+    from pathlib import Path
+
+    import ftctrl.recording as pkg
+
+    root = Path(pkg.__file__).parent
+    graph = {}
+    for f in root.glob("*.py"):
+        tree = ast.parse(f.read_text())
+        assert len(f.read_text().splitlines()) <= 500, f.name
+        for n in ast.walk(tree):
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                assert n.end_lineno - n.lineno + 1 <= 80, f"{f.name}: {n.name}"
+            assert not (isinstance(n, ast.FunctionDef) and n.name == "__getattr__" and n.col_offset == 0), f.name
+        deps = set()
+        for n in ast.walk(tree):
+            if isinstance(n, ast.ImportFrom) and n.level == 1:
+                deps |= {n.module} if n.module else {a.name for a in n.names}
+            if isinstance(n, ast.ImportFrom) and n.module == "ftctrl.recording":
+                deps.add("__init__")
+        if f.stem != "__init__":
+            assert "__init__" not in deps and None not in deps, f.name
+        graph[f.stem] = deps - {f.stem}
+    assert set(graph) >= {"sinks", "style", "scene", "layout", "run", "plot2d", "charts", "sweep", "session"}
+    order = list(graphlib.TopologicalSorter(graph).static_order())  # raises CycleError on a loop
+    assert order.index("sinks") < order.index("run") and order[-1] == "__init__"
+
+
+def test_session_checks_the_mode_first_and_closes_the_sink_on_an_error(tmp_path):
+    # session(): a bad mode is one ConfigError naming --rerun, before a recorder exists; an error
+    # inside the body closes the file, which stays readable (everything logged so far is in it)
+    from ftctrl import outputs, scenario
+    from ftctrl.config import ConfigError
+    from ftctrl.recording import Recorder, session
+    from ftctrl.resources import resolve_scenario
+
+    scn = scenario.load(resolve_scenario("minimal"), ["duration=0.2"])
+    od = outputs.claim(tmp_path / "o", "run", names=["summary.json"])
+    made = []
+    with pytest.raises(ConfigError, match="--rerun"), od, session("sav:x", od, False, made.append, "recording.rrd"):
+        pass
+    assert made == []
+    od = outputs.claim(tmp_path / "o2", "run", names=["summary.json"])
+    with pytest.raises(RuntimeError, match="boom"), od, session(
+        "save", od, False, lambda m: Recorder(m, od.path, scn, ["ideal"], max_rate=0.0), "recording.rrd"
+    ) as rec:
+        assert rec.rel == "recording.rrd"
+        rec.observer("ideal")({"t": np.arange(5) * 0.04, "x": np.ones(5), "y": np.zeros(5), "theta": np.zeros(5)})
+        rec._flush("ideal")
+        raise RuntimeError("boom")
+    data = read(tmp_path / "o2" / "recording.rrd")
+    assert len(series(data, "/series/states/ideal")[0]) == 5
