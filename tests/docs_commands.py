@@ -232,6 +232,8 @@ REGISTRY: dict[str, Doc] = {
     "ftctrl bench compare results/bench-anftsmc results/bench-anftsmc": Doc(
         "fast", 0, after=(_BN,), output=("mean difference A - B: +0.0000 [+0.0000, +0.0000]",)),
     "ftctrl bench verify results/bench-aicardi": Doc("fast", 0, after=(_BA,), output=("bit for bit identical",)),
+    "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-worst --rerun save": Doc(
+        "fast", 0, output=("rerun recordings of the worst episodes",), files=("results/bench-worst/bench.json",)),
     # README: Two commands
     'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/ftctrl run paper_case1_anftsmc': Doc(
         "slow", 0, needs=("clone",), files=(".venv/bin/ftctrl", "results/paper_case1_anftsmc/summary.json")),

@@ -287,3 +287,77 @@ def test_board_ranks_compares_and_refuses_other_suites(small_results, tmp_path, 
     capsys.readouterr()
     assert cli.main(["bench", "board", str(outs["anftsmc/tuned"]), str(out2), "--out", str(tmp_path / "b2")]) == 2
     assert "was run on another suite" in capsys.readouterr().err
+
+
+# --- --rerun save: the worst episodes of each task, recorded ----------------------------------------
+
+
+def _rrd_states(path):
+    """(t [s], (x, y, theta) rows) of a recording's ``states`` series and its metrics document."""
+    from test_recording import read, series
+
+    data = read(path)
+    (plant,) = [e.rsplit("/", 1)[1] for e in data if e.startswith("/series/states/")]
+    t, v = series(data, f"/series/states/{plant}")
+    return t, v, data["/docs/metrics"]["TextDocument:text"][-1][1][0]
+
+
+def test_rerun_save_records_the_k_worst_episodes_of_each_task(tmp_path, capsys):
+    from ftctrl.tables import fmt
+
+    p = small_suite(tmp_path, **{"dev_seeds: [1, 2, 3]": "dev_seeds: [1, 2, 3, 4]"})
+    p.write_text(p.read_text() + """\
+  - name: robot
+    why: "the small robot, short: batched in the sweep, re-run alone for the recording"
+    base: tb3_minimal
+    plant: mujoco
+    set: {disturbance.preset: none, mujoco.disturbance_mapping: none}
+    horizon: 1.5
+    tolerance: 0.02
+    start: {radius: [0.2, 0.4], heading: [-0.5, 0.5]}
+""")
+    out = tmp_path / "o"
+    assert cli.main(["bench", "run", "anftsmc/tuned", "--suite", str(p), "--out", str(out), "-q", "--rerun", "save",
+                     "--rerun-worst", "2"]) == 0
+    printed = capsys.readouterr().out
+    doc = json.loads((out / "bench.json").read_text())
+    recs = doc["recordings"]
+    for task in ("easy", "robot"):  # the 2 lowest composites, ties in seed order
+        eps = [e for e in doc["episodes"] if e["task"] == task]
+        want = sorted(eps, key=lambda e: (e["composite"], e["index"]))[:2]
+        assert [(r["index"], r["composite"]) for r in recs if r["task"] == task] == [(e["index"], e["composite"]) for e in want]
+        assert max(e["composite"] for e in want) <= min(e["composite"] for e in eps if e not in want)
+    assert not any(r["task"] == "wide" for r in recs)  # outside the domain: never run, nothing to record
+    assert "wrote 4 rerun recordings" in printed
+    marker = json.loads((out / ".ftctrl-output.json").read_text())
+    for r in recs:
+        f = out / r["file"]
+        assert r["file"] == f"rerun/{r['task']}/seed-{doc['provenance']['dev_seeds'][r['index']]}.rrd"
+        assert marker["files"][r["file"]]["sha256"] == hashlib.sha256(f.read_bytes()).hexdigest()
+        ep = next(e for e in doc["episodes"] if (e["task"], e["index"]) == (r["task"], r["index"]))
+        sweep_rec = next(json.loads(q.read_text()) for q in (out / "work" / r["task"] / "out" / "runs").glob("*.json")
+                         if json.loads(q.read_text())["index"] == r["index"])
+        final = sweep_rec["rows"][0]["final"]
+        # the recorded run ends where the scored episode ended: exactly on the ideal plant (run alone
+        # in both); within 1e-12 on MuJoCo, whose episodes were batched (the batch's step sums in
+        # another order, last-digit differences)
+        tol = 0.0 if r["task"] == "easy" else 1e-12
+        assert all(abs(r["final"][k] - final[k]) <= tol for k in ("x", "y", "theta"))
+        assert r["status"] == ep["status"] == sweep_rec["rows"][0]["status"]
+        t, v, metrics_md = _rrd_states(f)
+        assert t[0] == 0.0 and v[0].tolist() == [ep["x0"], ep["y0"], ep["theta0"]]  # this episode's start
+        assert f"| {fmt(final['x'])} | {fmt(final['y'])} | {fmt(final['theta'])} |" in metrics_md  # its end
+
+
+def test_rerun_save_is_refused_on_the_test_split_and_rerun_worst_needs_it(tmp_path, capsys):
+    p = small_suite(tmp_path)
+    salt = tmp_path / "salt"
+    salt.write_bytes(SALT)
+    out = tmp_path / "t"
+    assert cli.main(["bench", "run", "aicardi1995/robotarium", "--suite", str(p), "--split", "test", "--salt-file",
+                     str(salt), "--out", str(out), "--rerun", "save"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "held-out" in err and not out.exists()
+    assert cli.main(["bench", "run", "aicardi1995/robotarium", "--suite", str(p), "--out", str(out),
+                     "--rerun-worst", "3"]) == 2
+    assert "--rerun-worst: needs --rerun save" in capsys.readouterr().err and not out.exists()

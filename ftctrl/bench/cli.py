@@ -24,6 +24,10 @@ def add_parser(sub, positive_int, quiet_arg) -> None:
     sp.add_argument("--scheduler", help="Dask scheduler address (default: a LocalCluster on loopback)")
     sp.add_argument("--overwrite", action="store_true", help="write into an --out that holds files ftctrl did not write")
     quiet_arg(sp)
+    sp.add_argument("--rerun", choices=["off", "save"], default="off",
+                    help="save: record the worst episodes of each task as rerun files under --out/rerun/ (dev split)")
+    sp.add_argument("--rerun-worst", type=positive_int, default=None, metavar="K",
+                    help="with --rerun save: how many worst episodes of each task (default 2)")
     sp.set_defaults(func=cmd_run)
     sp = bsub.add_parser("compare", help="A against B, paired on the same episodes")
     sp.add_argument("a", help="a bench result (its directory or bench.json)")
@@ -44,12 +48,19 @@ def add_parser(sub, positive_int, quiet_arg) -> None:
 def cmd_run(args) -> int:
     from . import run, seeds, suite
 
+    if args.rerun == "save" and args.split == "test":  # refused before the suite is even read
+        raise ConfigError("--rerun", "!save records dev episodes only (a recording of a test episode would reveal its "
+                          "held-out states)", source="command line")
+    if args.rerun_worst is not None and args.rerun != "save":
+        raise ConfigError("--rerun-worst", "!needs --rerun save", source="command line")
+    worst = (args.rerun_worst or run.RERUN_WORST) if args.rerun == "save" else 0
     s = suite.load(args.suite)
     salt = seeds.read_salt(args.salt_file, s) if args.split == "test" else None
     if args.split == "dev" and args.salt_file:
         raise ConfigError("--salt-file", "!is only for --split test", source="command line")
     doc = run.run(s, args.controller, args.split, salt, args.out, args.workers, args.executor, args.scheduler,
-                  tuple(args.plugin_specs), args.overwrite, args.quiet)
+                  tuple(args.plugin_specs), args.overwrite, args.quiet,
+                  rerun_worst=worst)
     c = doc["controller"]
     out = Path(args.out or f"results/bench-{c['name']}-{c['preset']}-{args.split}")
     print(task_table(doc))
@@ -58,6 +69,9 @@ def cmd_run(args) -> int:
           f"IQM {a['iqm']:.3f} [{a['iqm_ci'][0]:.3f}, {a['iqm_ci'][1]:.3f}], success {a['success_mean']:.2f}, "
           f"optimality gap {a['optimality_gap']:.3f}")
     print(f"wrote {out}/bench.json, {out}/episodes.parquet")
+    if doc.get("recordings"):
+        print(f"wrote {len(doc['recordings'])} rerun recordings of the worst episodes under {out}/rerun/: "
+              + ", ".join(f"{r['task']} seed {r['seed']} ({r['composite']:.3f})" for r in doc["recordings"]))
     return 0
 
 

@@ -11,6 +11,10 @@ afterwards, so that no per-episode state of the held-out split is left or printe
 versions, plugins with their SHA-256, the seed commitment used), the per-episode records (dev:
 with their start; test: scores only), the per-task summaries and the aggregates with the
 bootstrap settings; ``episodes.parquet`` the same episode rows as a table.
+
+``--rerun save`` (dev split only) records the :data:`RERUN_WORST` worst episodes of each task
+(``--rerun-worst K``) as rerun recordings ``DIR/rerun/<task>/seed-<seed>.rrd``: each is re-run
+alone with the recorder of ``ftctrl run --rerun save`` (:func:`record_worst`).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from .suite import Suite, Task, manifest
 
 BENCH_FILES = ("bench.json", "episodes.parquet")
 FORMAT = 1
+RERUN_WORST = 2  # --rerun save: episodes recorded per task, the lowest composites (--rerun-worst K)
 
 
 def controller_spec(arg: str) -> dict:
@@ -191,13 +196,18 @@ def summarize(suite: Suite, records: list[dict]) -> dict:
 
 def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = None, out: str | Path | None = None,
         workers: int = 1, executor: str = "local", scheduler: str | None = None, plugins: tuple[str, ...] = (),
-        overwrite: bool = False, quiet: bool = False, od: outputs.OutputDir | None = None) -> dict:
-    """Run, score and write; returns the ``bench.json`` document."""
+        overwrite: bool = False, quiet: bool = False, od: outputs.OutputDir | None = None,
+        rerun_worst: int = 0) -> dict:
+    """Run, score and write; returns the ``bench.json`` document. ``rerun_worst`` > 0 (dev split
+    only): record that many worst episodes of each task (:func:`record_worst`)."""
     from ..results import _clean, versions
 
     ctrl = controller_spec(controller)
     if split == "test" and salt is None:
         raise ConfigError("--split test", "!needs the held-out salt: pass --salt-file FILE", source="command line")
+    if rerun_worst and split != "dev":
+        raise ConfigError("--rerun", "!save records dev episodes only (a recording of a test episode would reveal its "
+                          "held-out states)", source="command line")
     out = Path(out or Path("results") / f"bench-{ctrl['name']}-{ctrl['preset']}-{split}")
     if od is None:
         od = outputs.claim(out, "bench", overwrite, names=BENCH_FILES)
@@ -213,6 +223,7 @@ def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = 
             finally:
                 shutil.rmtree(tmp, ignore_errors=True)
         summary = summarize(suite, records)
+        recordings = record_worst(suite, ctrl, records, od, rerun_worst) if rerun_worst else []
         doc = {"ftctrl_bench": FORMAT, "controller": ctrl, "split": split,
                "provenance": {"manifest": manifest(suite), "suite_source": str(Path(suite.source).resolve()),
                               "versions": versions(), "commit": _commit(),
@@ -220,12 +231,73 @@ def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = 
                               "seed_commitment": suite.spec.commitment if split == "test" else None,
                               "dev_seeds": list(suite.spec.dev_seeds) if split == "dev" else None},
                "weights": vars(suite.spec.weights), **summary, "episodes": records}
+        if recordings:
+            doc["recordings"] = recordings
         doc = _clean(doc)
         stage = od.stage()
         _write_parquet(stage / "episodes.parquet", records)
         (stage / "bench.json").write_text(json.dumps(doc, indent=1) + "\n")
-        od.commit(stage, last="bench.json", keep=[r for r in od.files if r.startswith("work/")])
+        od.commit(stage, last="bench.json", keep=[r for r in od.files if r.startswith("work/")]
+                  + [r["file"] for r in recordings])
     return doc
+
+
+def worst(records: list[dict], k: int, ran: dict[str, set[int]]) -> list[dict]:
+    """The ``k`` lowest-composite records of each task among its episodes that ran (``ran``: task ->
+    episode indices; one outside the controller's domain has no run to record), ties broken by seed
+    order (the index in ``dev_seeds``); tasks in record order."""
+    out: list[dict] = []
+    for task in dict.fromkeys(r["task"] for r in records):
+        mine = [r for r in records if r["task"] == task and r["index"] in ran.get(task, ())]
+        out += sorted(mine, key=lambda r: (r["composite"], r["index"]))[:k]
+    return out
+
+
+def record_worst(suite: Suite, ctrl: dict, records: list[dict], od: outputs.OutputDir, k: int) -> list[dict]:
+    """Re-run the :func:`worst` ``k`` episodes of each task alone, each with the recorder ``ftctrl run
+    --rerun save`` uses, into ``rerun/<task>/seed-<seed>.rrd`` (through ``od``). Returns one entry per
+    recording: task, index, seed, composite, file, and the re-run's final state and status (equal to
+    the scored episode's: the same scenario, the same plant step)."""
+    from .. import runner
+    from ..cli import run_table
+    from ..recording import Recorder, RobotShape
+
+    ran, plans = {}, {}
+    for task in suite.tasks:
+        if any(r["task"] == task.name for r in records):
+            _, runnable, _, _ = plan_task(suite, task, ctrl, "dev", None)
+            plans[task.name] = {ep.index: ov for ep, ov in runnable}
+            ran[task.name] = set(plans[task.name])
+    tasks = {t.name: t for t in suite.tasks}
+    out = []
+    for rec in worst(records, k, ran):
+        task = tasks[rec["task"]]
+        seed = suite.spec.dev_seeds[rec["index"]]
+        rel = f"rerun/{task.name}/seed-{seed}.rrd"
+        od.check_names([rel])
+        od.make_dirs(f"rerun/{task.name}")
+        base_data, _ = _task_data(suite, task, ctrl)
+        base_data = scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent)
+        scn = scenario_mod.from_data(sweep_mod.apply_values(base_data, plans[task.name][rec["index"]], suite.source),
+                                     f"{suite.source} ({task.name})")
+        built = runner.build_plants(scn, task.plant)
+        recorder = Recorder(f"save:{od.path / rel}", od.path, scn, list(built))
+        od.register([rel])
+        phys = built.get("mujoco")
+        if phys is not None:
+            from ..plants.mujoco_entry import shape_of
+
+            recorder.set_shape(RobotShape(**shape_of(phys.geo)))
+        runs = runner.run(scn, task.plant, {name: recorder.observer(name) for name in built}, built)
+        for r in runs:
+            recorder.failure(r.plant, r.trajectory.failure)
+        recorder.finish(run_table(runs, markdown=True))
+        (r,) = runs
+        fl = r.trajectory.failure
+        out.append({"task": task.name, "index": rec["index"], "seed": seed, "composite": rec["composite"], "file": rel,
+                    "final": r.trajectory.final, "status": "ok" if fl is None else "failed",
+                    "failure_t": None if fl is None else fl.t})
+    return out
 
 
 def _write_parquet(path: Path, records: list[dict]) -> None:
