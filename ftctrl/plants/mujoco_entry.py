@@ -156,8 +156,8 @@ def robot_envelope(mujoco_data) -> dict[str, float]:
 
 
 def batchable(scn) -> bool:
-    """Raw ``mujoco.forces`` are applied one run at a time; everything else batches."""
-    return not scn.mujoco.forces
+    """Raw ``mujoco.forces`` and ``mujoco.pushes`` are applied one run at a time; everything else batches."""
+    return not scn.mujoco.forces and not scn.mujoco.pushes.on
 
 
 def batch_key(data: dict) -> dict:
@@ -184,7 +184,7 @@ def columns_of(scn) -> tuple[str, ...]:
     the rate limit's flag where it is on."""
     m = scn.mujoco
     d = scn.disturbance.build().bounds()
-    wrench = (m.disturbance_mapping == "servo_inverse" and any(b > 0 for b in d)) or bool(m.forces)
+    wrench = (m.disturbance_mapping == "servo_inverse" and any(b > 0 for b in d)) or bool(m.forces) or m.pushes.on
     return COLUMNS + (TRACTION_COLUMNS if wrench else ()) + (RATE_COLUMNS if m.rate_limit.mode != "off" else ())
 
 

@@ -78,6 +78,8 @@ class MujocoPlantBatch:
             raise ValueError(f"{B} members but {len(cfgs)} mujoco configs and {len(dists)} disturbances")
         if any(c.forces for c in cfgs):
             raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
+        if any(c.pushes.on for c in cfgs):
+            raise ConfigError("mujoco.pushes", "none in a batched physics run (run such scenarios one by one)")
         shared = _without_per_member(cfgs[0])
         for c in cfgs[1:]:
             if _without_per_member(c) != shared:

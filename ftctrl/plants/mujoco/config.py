@@ -82,6 +82,37 @@ class Force:
 
 
 @dataclass(frozen=True)
+class Pushes:
+    """``mujoco.pushes``: shoves on the robot within its traction, as forces (``mujoco.forces``'s
+    path, :func:`~ftctrl.plants.mujoco.wrench.push_forces`).
+
+    ``count`` horizontal forces of magnitude ``fraction x mu N`` [N], with ``mu`` the wheel-floor
+    sliding friction (after ``mujoco.friction``) and ``N = m g`` the robot's weight (its mass and
+    gravity from the compiled model, a payload included), each held for ``duration`` [s] at the
+    chassis origin (the axle midpoint: no yaw moment about it). The window ``[lo, hi]`` [s] (``hi``
+    cut at the horizon) is split into ``count`` equal slices; push i starts uniformly at random in
+    slice i (so that it ends inside it: pushes never overlap), on the control grid, in a world
+    direction uniform in (-pi, pi]: drawn by ``numpy.random.default_rng(seed)``, start then
+    direction, push by push."""
+
+    fraction: float = param(0.0, "force as a fraction of mu N (mu: wheel friction, N: the robot's weight m g); 0: no "
+                            "pushes", ge=0.0)
+    duration: float = param(0.3, "length of each push [s]", gt=0.0)
+    count: int = param(3, "number of pushes", ge=1, le=1000)
+    window: tuple[float, float] = param((1.0, 15.0), "[lo, hi]: when the pushes happen [s]; hi cut at the horizon")
+    seed: int = param(0, "seed of numpy.random.default_rng (times, directions)", ge=0)
+
+    def __post_init__(self):
+        lo, hi = self.window
+        if not (0.0 <= lo < hi):
+            raise ConfigError("window", "[lo, hi] with 0 <= lo < hi [s]", list(self.window))
+
+    @property
+    def on(self) -> bool:
+        return self.fraction > 0.0
+
+
+@dataclass(frozen=True)
 class MujocoSpec:
     """``mujoco:``: the physics plant."""
 
@@ -113,6 +144,7 @@ class MujocoSpec:
         "v [m/s] and omega [rad/s] (README of the model)"
     )
     forces: tuple[Force, ...] = param((), "extra applied forces/torques")
+    pushes: Pushes = param(Pushes(), "seeded pushes of a fraction of mu N (off by default)")
     rate_limit: RateLimit = param(RateLimit(), "acceleration limit on the wheel set-points (off by default)")
     settle_time: float = param(0.2, "time the robot settles on its wheels before t = 0 [s]", ge=0.0)
 
@@ -134,4 +166,4 @@ class MujocoSpec:
         return out
 
 
-_LATER_KEYS = ("rate_limit",)
+_LATER_KEYS = ("rate_limit", "pushes")

@@ -46,7 +46,7 @@ from .maths import (
     warning_reason,
 )
 from .sensors import GZ, POS_L, POS_R, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY, sensor_index
-from .wrench import RawForces, ServoInverse, nominal_demand, sample_wrench, servo_inverse, traction_of
+from .wrench import RawForces, ServoInverse, nominal_demand, push_forces, sample_wrench, servo_inverse, traction_of
 
 
 class MujocoPlant(Plant):
@@ -137,7 +137,8 @@ class MujocoPlant(Plant):
         self._use_d = cfg.disturbance_mapping == "servo_inverse" and bool(np.any(d0) or np.any(d1))
         self._servo_args = (self.m_eff, self.I_eff, self.b_v, self.b_w)
         self._wrench_k = None  # D0, D1 and rates as array("d"): indexing gives floats (made at reset)
-        self._forces = RawForces(cfg.forces, self.model, self.chassis, self.dt, self.n_steps) if cfg.forces else None
+        forces = cfg.forces + push_forces(cfg.pushes, self.model, geo, self.chassis, self.dt, self.n_steps)
+        self._forces = RawForces(forces, self.model, self.chassis, self.dt, self.n_steps) if forces else None
         # wheel_velocity: D0, D1 (at the hold starts) added to the inputs; a unicycle controller
         # then meets D0 / cos(theta), singular at +-pi/2 (a failure there, as on the ideal plant)
         self._wheel_body = cfg.disturbance_mapping == "wheel_velocity_body"

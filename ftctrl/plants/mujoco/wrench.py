@@ -21,8 +21,9 @@ import numpy as np
 
 from ...config import ConfigError
 from ...disturbances import Disturbance
+from ...disturbances.terms import Step
 from ...mathops import ARRAY, Ops
-from .config import Force
+from .config import Force, Pushes
 from .model import RobotGeometry
 
 
@@ -156,6 +157,40 @@ def _signal(terms, t):
     for term in terms:
         out = out + term(t)
     return out
+
+
+def push_force(model: mujoco.MjModel, geo: RobotGeometry, chassis: int, fraction: float) -> float:
+    """``fraction x mu m g`` [N]: ``mu`` the wheel geoms' friction, ``m`` the robot's mass (the
+    chassis subtree, payload included), ``g`` the norm of the model's gravity."""
+    g = float(np.linalg.norm(model.opt.gravity))
+    return fraction * wheel_friction(model, geo) * float(model.body_subtreemass[chassis]) * g
+
+
+def push_forces(pushes: Pushes, model: mujoco.MjModel, geo: RobotGeometry, chassis: int, dt: float,
+                n_steps: int) -> tuple[Force, ...]:
+    """``mujoco.pushes`` as ``mujoco.forces`` entries (world frame, at the chassis origin): one
+    ``step`` term per component and push, switched on for ``round(duration / dt)`` control steps
+    exactly (start and stop on the control grid; the forces are sampled at the hold midpoints)."""
+    if not pushes.on:
+        return ()
+    lo, hi = pushes.window[0], min(pushes.window[1], n_steps * dt)
+    n_on = max(1, int(round(pushes.duration / dt)))
+    width = (hi - lo) / pushes.count
+    if width < n_on * dt:
+        raise ConfigError("mujoco.pushes.window", f"![{lo:g}, {hi:g}] s (cut at the horizon) split into "
+                          f"{pushes.count} slices of {max(width, 0.0):g} s: each must hold a push of {n_on * dt:g} s")
+    magnitude = push_force(model, geo, chassis, pushes.fraction)
+    rng = np.random.default_rng(pushes.seed)
+    out = []
+    for i in range(pushes.count):
+        a = lo + i * width
+        start = rng.uniform(a, a + width - n_on * dt)
+        phi = rng.uniform(-np.pi, np.pi)
+        k0 = min(int(np.ceil(start / dt - 1e-9)), int(np.floor((a + width) / dt + 1e-9)) - n_on)
+        t0, t1 = k0 * dt, (k0 + n_on) * dt
+        out.append(Force(frame="world", fx=(Step(magnitude * float(np.cos(phi)), t0, t1),),
+                         fy=(Step(magnitude * float(np.sin(phi)), t0, t1),)))
+    return tuple(out)
 
 
 class RawForces:
