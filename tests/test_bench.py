@@ -361,3 +361,40 @@ def test_rerun_save_is_refused_on_the_test_split_and_rerun_worst_needs_it(tmp_pa
     assert cli.main(["bench", "run", "aicardi1995/robotarium", "--suite", str(p), "--out", str(out),
                      "--rerun-worst", "3"]) == 2
     assert "--rerun-worst: needs --rerun save" in capsys.readouterr().err and not out.exists()
+
+
+def test_limit_runs_the_first_n_dev_seeds_and_partial_results_are_not_ranked_against_full(small_results, tmp_path,
+                                                                                           capsys):
+    tmp, p, outs = small_results
+    out = tmp_path / "quick"
+    assert cli.main(["bench", "run", "aicardi1995/robotarium", "--suite", str(p), "--out", str(out), "-q",
+                     "--limit", "2"]) == 0
+    assert "partial: the first 2 dev seeds" in capsys.readouterr().out
+    quick = json.loads((out / "bench.json").read_text())
+    full = json.loads((outs["aicardi1995/robotarium"] / "bench.json").read_text())
+    assert quick["limit"] == 2 and full["limit"] is None
+    assert [(e["task"], e["index"]) for e in quick["episodes"]] == [(t, i) for t in ("easy", "wide") for i in (0, 1)]
+    # the same episodes as the full run's first two, score for score
+    assert quick["episodes"] == [e for e in full["episodes"] if e["index"] < 2]
+    assert quick["tasks"]["easy"]["episodes"] == 2
+    for cmd in (["bench", "compare", str(out), str(outs["anftsmc/tuned"])],
+                ["bench", "board", str(outs["anftsmc/tuned"]), str(out), "--out", str(tmp_path / "b")]):
+        assert cli.main(cmd) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "partial" in err and "--limit 2" in err
+    assert not (tmp_path / "b").exists()
+    # two partial results on the same seeds compare; verify re-runs the partial episodes alone
+    out2 = tmp_path / "quick2"
+    assert cli.main(["bench", "run", "anftsmc/tuned", "--suite", str(p), "--out", str(out2), "-q", "--limit", "2"]) == 0
+    assert cli.main(["bench", "compare", str(out), str(out2)]) == 0
+    assert cli.main(["bench", "verify", str(out)]) == 0
+    assert "2 episodes of easy re-run, bit for bit identical" in capsys.readouterr().out
+    # --limit at or above the number of dev seeds is a full run; the test split refuses it
+    assert cli.main(["bench", "run", "aicardi1995/robotarium", "--suite", str(p), "--out", str(tmp_path / "f"), "-q",
+                     "--limit", "3"]) == 0
+    assert json.loads((tmp_path / "f" / "bench.json").read_text())["limit"] is None
+    salt = tmp_path / "salt"
+    salt.write_bytes(SALT)
+    assert cli.main(["bench", "run", "aicardi1995/robotarium", "--suite", str(p), "--split", "test", "--salt-file",
+                     str(salt), "--out", str(tmp_path / "t"), "--limit", "1"]) == 2
+    assert "--limit: is a quick check on the dev split" in capsys.readouterr().err

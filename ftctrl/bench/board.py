@@ -1,7 +1,8 @@
 """The leaderboard of several ``bench.json`` results, and their paired comparisons.
 
 Results are comparable only when they were run on the same suite (equal manifest SHA-256) and
-split; :func:`load_results` refuses a mix in one line. Entries are ranked by the aggregate mean
+split, and cover the same seeds (a partial result of ``bench run --limit N`` only against one
+with the same ``N``); :func:`load_results` refuses a mix in one line. Entries are ranked by the aggregate mean
 composite (ties by IQM). Each entry is compared, paired on the same episodes, against the best
 baseline other than itself (the best-ranked entry whose controller is one of :data:`BASELINES`).
 """
@@ -49,7 +50,15 @@ def load_results(paths) -> list[dict]:
         if d["split"] != ref["split"]:
             raise ConfigError(d["_source"], f"!is the {d['split']} split, {ref['_source']} the {ref['split']} split",
                               source="command line")
+        if d.get("limit") != ref.get("limit"):
+            raise ConfigError(d["_source"], f"!is {_extent(d)}, {ref['_source']} {_extent(ref)}: a partial result "
+                              "(--limit) is ranked only against one on the same seeds", source="command line")
     return docs
+
+
+def _extent(doc: dict) -> str:
+    n = doc.get("limit")
+    return f"partial (--limit {n}: the first {n} dev seeds of each task)" if n else "a full result"
 
 
 def composites(doc: dict) -> dict[str, list[float]]:

@@ -28,6 +28,9 @@ def add_parser(sub, positive_int, quiet_arg) -> None:
                     help="save: record the worst episodes of each task as rerun files under --out/rerun/ (dev split)")
     sp.add_argument("--rerun-worst", type=positive_int, default=None, metavar="K",
                     help="with --rerun save: how many worst episodes of each task (default 2)")
+    sp.add_argument("--limit", type=positive_int, default=None, metavar="N",
+                    help="only the first N dev seeds of each task: a quick check, marked partial (board and compare "
+                    "refuse to rank it against a full result)")
     sp.set_defaults(func=cmd_run)
     sp = bsub.add_parser("compare", help="A against B, paired on the same episodes")
     sp.add_argument("a", help="a bench result (its directory or bench.json)")
@@ -60,7 +63,7 @@ def cmd_run(args) -> int:
         raise ConfigError("--salt-file", "!is only for --split test", source="command line")
     doc = run.run(s, args.controller, args.split, salt, args.out, args.workers, args.executor, args.scheduler,
                   tuple(args.plugin_specs), args.overwrite, args.quiet,
-                  rerun_worst=worst)
+                  rerun_worst=worst, limit=args.limit)
     c = doc["controller"]
     out = Path(args.out or f"results/bench-{c['name']}-{c['preset']}-{args.split}")
     print(task_table(doc))
@@ -68,6 +71,8 @@ def cmd_run(args) -> int:
     print(f"aggregate (non-stress tasks): mean composite {a['mean']:.3f} [{a['mean_ci'][0]:.3f}, {a['mean_ci'][1]:.3f}], "
           f"IQM {a['iqm']:.3f} [{a['iqm_ci'][0]:.3f}, {a['iqm_ci'][1]:.3f}], success {a['success_mean']:.2f}, "
           f"optimality gap {a['optimality_gap']:.3f}")
+    if doc.get("limit"):
+        print(f"partial: the first {doc['limit']} dev seeds of each task (--limit); not comparable with a full result")
     print(f"wrote {out}/bench.json, {out}/episodes.parquet")
     if doc.get("recordings"):
         print(f"wrote {len(doc['recordings'])} rerun recordings of the worst episodes under {out}/rerun/: "

@@ -76,11 +76,12 @@ def _task_data(suite: Suite, task: Task, ctrl: dict) -> tuple[dict, dict]:
     return scenario_mod.read_yaml(base), common
 
 
-def plan_task(suite: Suite, task: Task, ctrl: dict, split: str, salt: bytes | None):
-    """(episodes, the in-domain ones as (episode, overrides), out-of-domain reasons by index, v_max)."""
+def plan_task(suite: Suite, task: Task, ctrl: dict, split: str, salt: bytes | None, limit: int | None = None):
+    """(episodes, the in-domain ones as (episode, overrides), out-of-domain reasons by index, v_max).
+    ``limit``: only the first ``limit`` episodes (``--limit``)."""
     base_data, common = _task_data(suite, task, ctrl)
     base_data = scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent)
-    eps = seeds_mod.episodes(suite, task, split, salt)
+    eps = seeds_mod.episodes(suite, task, split, salt)[:limit]
     runnable, outside = [], {}
     v_max = None
     for ep in eps:
@@ -128,15 +129,17 @@ def plugin_records(specs=()) -> list[dict]:
 
 def run_tasks(suite: Suite, ctrl: dict, split: str, salt: bytes | None, work: Path, workers: int = 1,
               executor: str = "local", scheduler: str | None = None, plugins: tuple[str, ...] = (),
-              tasks: list[str] | None = None, progress=None, od: outputs.OutputDir | None = None) -> list[dict]:
-    """Run (or resume) the tasks' sweeps in ``work`` and return the episode records with scores.
+              tasks: list[str] | None = None, progress=None, od: outputs.OutputDir | None = None,
+              limit: int | None = None) -> list[dict]:
+    """Run (or resume) the tasks' sweeps in ``work`` and return the episode records with scores
+    (``limit``: of the first ``limit`` episodes of each task only).
     ``od``: the output ``work`` lies in (``work`` = ``od.path / "work"``): its folders and files are
     made through it (no link followed); otherwise ``work`` is a private temporary directory."""
     records = []
     for task in suite.tasks:
         if tasks is not None and task.name not in tasks:
             continue
-        eps, runnable, outside, v_max = plan_task(suite, task, ctrl, split, salt)
+        eps, runnable, outside, v_max = plan_task(suite, task, ctrl, split, salt, limit)
         rows = {}
         if runnable:
             d = work / task.name
@@ -197,9 +200,11 @@ def summarize(suite: Suite, records: list[dict]) -> dict:
 def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = None, out: str | Path | None = None,
         workers: int = 1, executor: str = "local", scheduler: str | None = None, plugins: tuple[str, ...] = (),
         overwrite: bool = False, quiet: bool = False, od: outputs.OutputDir | None = None,
-        rerun_worst: int = 0) -> dict:
+        rerun_worst: int = 0, limit: int | None = None) -> dict:
     """Run, score and write; returns the ``bench.json`` document. ``rerun_worst`` > 0 (dev split
-    only): record that many worst episodes of each task (:func:`record_worst`)."""
+    only): record that many worst episodes of each task (:func:`record_worst`). ``limit`` (dev
+    split only): the first ``limit`` dev seeds of each task, a quick check; the result is marked
+    partial (``"limit": N``), and the board and compare refuse to rank it against a full one."""
     from ..results import _clean, versions
 
     ctrl = controller_spec(controller)
@@ -208,6 +213,11 @@ def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = 
     if rerun_worst and split != "dev":
         raise ConfigError("--rerun", "!save records dev episodes only (a recording of a test episode would reveal its "
                           "held-out states)", source="command line")
+    if limit is not None and split != "dev":
+        raise ConfigError("--limit", "!is a quick check on the dev split (a test result is always whole)",
+                          source="command line")
+    if limit is not None and limit >= len(suite.spec.dev_seeds):
+        limit = None  # every dev seed: a full result
     out = Path(out or Path("results") / f"bench-{ctrl['name']}-{ctrl['preset']}-{split}")
     if od is None:
         od = outputs.claim(out, "bench", overwrite, names=BENCH_FILES)
@@ -215,7 +225,8 @@ def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = 
         if split == "dev":
             od.make_dirs("work")
             work = od.path / "work"
-            records = run_tasks(suite, ctrl, split, salt, work, workers, executor, scheduler, plugins, od=od)
+            records = run_tasks(suite, ctrl, split, salt, work, workers, executor, scheduler, plugins, od=od,
+                                limit=limit)
         else:
             tmp = Path(tempfile.mkdtemp(prefix="ftctrl-bench-test-"))
             try:
@@ -224,7 +235,7 @@ def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = 
                 shutil.rmtree(tmp, ignore_errors=True)
         summary = summarize(suite, records)
         recordings = record_worst(suite, ctrl, records, od, rerun_worst) if rerun_worst else []
-        doc = {"ftctrl_bench": FORMAT, "controller": ctrl, "split": split,
+        doc = {"ftctrl_bench": FORMAT, "controller": ctrl, "split": split, "limit": limit,
                "provenance": {"manifest": manifest(suite), "suite_source": str(Path(suite.source).resolve()),
                               "versions": versions(), "commit": _commit(),
                               "plugins": plugin_records(plugins),
@@ -332,7 +343,8 @@ def verify(path: str | Path, tasks: int = 1, workers: int = 1, plugins: tuple[st
     with tempfile.TemporaryDirectory(prefix="ftctrl-bench-verify-") as tmp:
         from ..results import _clean
 
-        fresh = _clean(run_tasks(suite, ctrl, "dev", None, Path(tmp), workers, plugins=plugins, tasks=chosen))
+        fresh = _clean(run_tasks(suite, ctrl, "dev", None, Path(tmp), workers, plugins=plugins, tasks=chosen,
+                                 limit=doc.get("limit")))
     old = [e for e in doc["episodes"] if e["task"] in chosen]
     lines, ok = [], True
     for a, b in zip(old, json.loads(json.dumps(fresh))):
