@@ -345,6 +345,8 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/model_checks.py": _bench(),
     ".venv/bin/python benchmarks/model_checks.py --robot turtlebot3_burger": _bench(),
     ".venv/bin/python benchmarks/robots.py": _bench(),
+    ".venv/bin/python benchmarks/robots_compare.py [--workers 2] [--n 40] [--render]": _bench("--render only rewrites it"),
+    "python benchmarks/robots_compare.py --workers 2 --n 40": _bench(),
     ".venv/bin/python benchmarks/robotis_compare.py --robotis-dir /tmp/robotis_tb3": Doc(
         "not run", why="needs ROBOTIS's MuJoCo model, which is not in this repository "
         "(models/turtlebot3_burger/MEASUREMENTS.md)"),
