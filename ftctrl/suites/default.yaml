@@ -3,7 +3,7 @@
 # by none yet. Each task says why it is here. Change anything here and bump `version`: results are
 # comparable only within one version (their manifests hold this file's SHA-256).
 name: default
-version: "1.0"
+version: "1.1"
 description: "stabilise a unicycle robot to the origin: the ideal model, then the MuJoCo warehouse AMR and TurtleBot3 Burger, clean to hard"
 # SHA-256 of the maintainers' held-out salt (never stored here): `--split test --salt-file FILE`.
 commitment: 7c50f46d08e0b3ac843765b4c170f88d549e7f7e4395511e54ccfcbe4acb69cf
@@ -79,6 +79,23 @@ tasks:
     random:
       mujoco.friction: {uniform: [0.3, 0.5]}
       mujoco.payload_mass: {uniform: [10.0, 30.0]}
+  - name: robot_pushes
+    tier: 3
+    why: >-
+      Three seeded shoves (mujoco.pushes) of 0.6 mu m g for 1 s each, in random world directions at
+      random times in [1, 18] s, on the clean AMR: 184 N, 0.89x what its wheels carry (mu x 206 N;
+      the caster rolls), so the wheels hold and a law that recovers in time settles; one late in the
+      horizon leaves it little time. aicardi1995_robust/robust_wide settles 4 of 8 dev episodes
+      (composite mean 0.189; docs/bench.md, pushes): neither trivial nor impossible.
+    base: physics_case1_anftsmc
+    plant: mujoco
+    set: {disturbance.preset: none, mujoco.disturbance_mapping: none,
+          mujoco.pushes: {fraction: 0.6, duration: 1.0, count: 3, window: [1.0, 18.0]}}
+    horizon: 20.0
+    tolerance: 0.02
+    start: {radius: [0.3, 1.5], heading: [-3.14159, 3.14159]}
+    random:
+      mujoco.pushes.seed: {choice: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16]}
   - name: robot_odometry_noise
     tier: 4
     why: >-
