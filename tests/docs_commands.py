@@ -212,6 +212,8 @@ REGISTRY: dict[str, Doc] = {
     "ftctrl bench compare results/bench-anftsmc results/bench-anftsmc": Doc(
         "fast", 0, after=(_BN,), output=("mean difference A - B: +0.0000 [+0.0000, +0.0000]",)),
     "ftctrl bench verify results/bench-aicardi": Doc("fast", 0, after=(_BA,), output=("bit for bit identical",)),
+    "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-worst --rerun save": Doc(
+        "fast", 0, output=("rerun recordings of the worst episodes",), files=("results/bench-worst/bench.json",)),
     # README: Two commands
     'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/ftctrl run paper_case1_anftsmc': Doc(
         "ci", 0, files=(".venv/bin/ftctrl", "results/paper_case1_anftsmc/summary.json")),
@@ -324,6 +326,8 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/model_checks.py": _bench(),
     ".venv/bin/python benchmarks/model_checks.py --robot turtlebot3_burger": _bench(),
     ".venv/bin/python benchmarks/robots.py": _bench(),
+    ".venv/bin/python benchmarks/robots_compare.py [--workers 2] [--n 40] [--render]": _bench("--render only rewrites it"),
+    "python benchmarks/robots_compare.py --workers 2 --n 40": _bench(),
     ".venv/bin/python benchmarks/robotis_compare.py --robotis-dir /tmp/robotis_tb3": Doc(
         "not run", why="needs ROBOTIS's MuJoCo model, which is not in this repository "
         "(models/turtlebot3_burger/MEASUREMENTS.md)"),

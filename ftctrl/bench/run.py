@@ -11,6 +11,10 @@ afterwards, so that no per-episode state of the held-out split is left or printe
 versions, plugins with their SHA-256, the seed commitment used), the per-episode records (dev:
 with their start; test: scores only), the per-task summaries and the aggregates with the
 bootstrap settings; ``episodes.parquet`` the same episode rows as a table.
+
+``--rerun save`` (dev split only) records the :data:`RERUN_WORST` worst episodes of each task
+(``--rerun-worst K``) as rerun recordings ``DIR/rerun/<task>/seed-<seed>.rrd``: each is re-run
+alone with the recorder of ``ftctrl run --rerun save`` (:func:`record_worst`).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from .suite import Suite, Task, manifest
 
 BENCH_FILES = ("bench.json", "episodes.parquet")
 FORMAT = 1
+RERUN_WORST = 2  # --rerun save: episodes recorded per task, the lowest composites (--rerun-worst K)
 
 
 def controller_spec(arg: str) -> dict:
@@ -71,11 +76,12 @@ def _task_data(suite: Suite, task: Task, ctrl: dict) -> tuple[dict, dict]:
     return scenario_mod.read_yaml(base), common
 
 
-def plan_task(suite: Suite, task: Task, ctrl: dict, split: str, salt: bytes | None):
-    """(episodes, the in-domain ones as (episode, overrides), out-of-domain reasons by index, v_max)."""
+def plan_task(suite: Suite, task: Task, ctrl: dict, split: str, salt: bytes | None, limit: int | None = None):
+    """(episodes, the in-domain ones as (episode, overrides), out-of-domain reasons by index, v_max).
+    ``limit``: only the first ``limit`` episodes (``--limit``)."""
     base_data, common = _task_data(suite, task, ctrl)
     base_data = scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent)
-    eps = seeds_mod.episodes(suite, task, split, salt)
+    eps = seeds_mod.episodes(suite, task, split, salt)[:limit]
     runnable, outside = [], {}
     v_max = None
     for ep in eps:
@@ -123,15 +129,17 @@ def plugin_records(specs=()) -> list[dict]:
 
 def run_tasks(suite: Suite, ctrl: dict, split: str, salt: bytes | None, work: Path, workers: int = 1,
               executor: str = "local", scheduler: str | None = None, plugins: tuple[str, ...] = (),
-              tasks: list[str] | None = None, progress=None, od: outputs.OutputDir | None = None) -> list[dict]:
-    """Run (or resume) the tasks' sweeps in ``work`` and return the episode records with scores.
+              tasks: list[str] | None = None, progress=None, od: outputs.OutputDir | None = None,
+              limit: int | None = None) -> list[dict]:
+    """Run (or resume) the tasks' sweeps in ``work`` and return the episode records with scores
+    (``limit``: of the first ``limit`` episodes of each task only).
     ``od``: the output ``work`` lies in (``work`` = ``od.path / "work"``): its folders and files are
     made through it (no link followed); otherwise ``work`` is a private temporary directory."""
     records = []
     for task in suite.tasks:
         if tasks is not None and task.name not in tasks:
             continue
-        eps, runnable, outside, v_max = plan_task(suite, task, ctrl, split, salt)
+        eps, runnable, outside, v_max = plan_task(suite, task, ctrl, split, salt, limit)
         rows = {}
         if runnable:
             d = work / task.name
@@ -191,13 +199,25 @@ def summarize(suite: Suite, records: list[dict]) -> dict:
 
 def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = None, out: str | Path | None = None,
         workers: int = 1, executor: str = "local", scheduler: str | None = None, plugins: tuple[str, ...] = (),
-        overwrite: bool = False, quiet: bool = False, od: outputs.OutputDir | None = None) -> dict:
-    """Run, score and write; returns the ``bench.json`` document."""
+        overwrite: bool = False, quiet: bool = False, od: outputs.OutputDir | None = None,
+        rerun_worst: int = 0, limit: int | None = None) -> dict:
+    """Run, score and write; returns the ``bench.json`` document. ``rerun_worst`` > 0 (dev split
+    only): record that many worst episodes of each task (:func:`record_worst`). ``limit`` (dev
+    split only): the first ``limit`` dev seeds of each task, a quick check; the result is marked
+    partial (``"limit": N``), and the board and compare refuse to rank it against a full one."""
     from ..results import _clean, versions
 
     ctrl = controller_spec(controller)
     if split == "test" and salt is None:
         raise ConfigError("--split test", "!needs the held-out salt: pass --salt-file FILE", source="command line")
+    if rerun_worst and split != "dev":
+        raise ConfigError("--rerun", "!save records dev episodes only (a recording of a test episode would reveal its "
+                          "held-out states)", source="command line")
+    if limit is not None and split != "dev":
+        raise ConfigError("--limit", "!is a quick check on the dev split (a test result is always whole)",
+                          source="command line")
+    if limit is not None and limit >= len(suite.spec.dev_seeds):
+        limit = None  # every dev seed: a full result
     out = Path(out or Path("results") / f"bench-{ctrl['name']}-{ctrl['preset']}-{split}")
     if od is None:
         od = outputs.claim(out, "bench", overwrite, names=BENCH_FILES)
@@ -205,7 +225,8 @@ def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = 
         if split == "dev":
             od.make_dirs("work")
             work = od.path / "work"
-            records = run_tasks(suite, ctrl, split, salt, work, workers, executor, scheduler, plugins, od=od)
+            records = run_tasks(suite, ctrl, split, salt, work, workers, executor, scheduler, plugins, od=od,
+                                limit=limit)
         else:
             tmp = Path(tempfile.mkdtemp(prefix="ftctrl-bench-test-"))
             try:
@@ -213,19 +234,77 @@ def run(suite: Suite, controller: str, split: str = "dev", salt: bytes | None = 
             finally:
                 shutil.rmtree(tmp, ignore_errors=True)
         summary = summarize(suite, records)
-        doc = {"ftctrl_bench": FORMAT, "controller": ctrl, "split": split,
+        recordings = record_worst(suite, ctrl, records, od, rerun_worst) if rerun_worst else []
+        doc = {"ftctrl_bench": FORMAT, "controller": ctrl, "split": split, "limit": limit,
                "provenance": {"manifest": manifest(suite), "suite_source": str(Path(suite.source).resolve()),
                               "versions": versions(), "commit": _commit(),
                               "plugins": plugin_records(plugins),
                               "seed_commitment": suite.spec.commitment if split == "test" else None,
                               "dev_seeds": list(suite.spec.dev_seeds) if split == "dev" else None},
                "weights": vars(suite.spec.weights), **summary, "episodes": records}
+        if recordings:
+            doc["recordings"] = recordings
         doc = _clean(doc)
         stage = od.stage()
         _write_parquet(stage / "episodes.parquet", records)
         (stage / "bench.json").write_text(json.dumps(doc, indent=1) + "\n")
-        od.commit(stage, last="bench.json", keep=[r for r in od.files if r.startswith("work/")])
+        od.commit(stage, last="bench.json", keep=[r for r in od.files if r.startswith("work/")]
+                  + [r["file"] for r in recordings])
     return doc
+
+
+def worst(records: list[dict], k: int, ran: dict[str, set[int]]) -> list[dict]:
+    """The ``k`` lowest-composite records of each task among its episodes that ran (``ran``: task ->
+    episode indices; one outside the controller's domain has no run to record), ties broken by seed
+    order (the index in ``dev_seeds``); tasks in record order."""
+    out: list[dict] = []
+    for task in dict.fromkeys(r["task"] for r in records):
+        mine = [r for r in records if r["task"] == task and r["index"] in ran.get(task, ())]
+        out += sorted(mine, key=lambda r: (r["composite"], r["index"]))[:k]
+    return out
+
+
+def record_worst(suite: Suite, ctrl: dict, records: list[dict], od: outputs.OutputDir, k: int) -> list[dict]:
+    """Re-run the :func:`worst` ``k`` episodes of each task alone, each with the recorder ``ftctrl run
+    --rerun save`` uses, into ``rerun/<task>/seed-<seed>.rrd`` (through ``od``). Returns one entry per
+    recording: task, index, seed, composite, file, and the re-run's final state and status (equal to
+    the scored episode's: the same scenario, the same plant step)."""
+    from .. import plants, runner
+    from ..cli import run_table
+    from ..recording import Recorder, RobotShape
+
+    ran, plans = {}, {}
+    for task in suite.tasks:
+        if any(r["task"] == task.name for r in records):
+            _, runnable, _, _ = plan_task(suite, task, ctrl, "dev", None)
+            plans[task.name] = {ep.index: ov for ep, ov in runnable}
+            ran[task.name] = set(plans[task.name])
+    tasks = {t.name: t for t in suite.tasks}
+    out = []
+    for rec in worst(records, k, ran):
+        task = tasks[rec["task"]]
+        seed = suite.spec.dev_seeds[rec["index"]]
+        rel = f"rerun/{task.name}/seed-{seed}.rrd"
+        od.check_names([rel])
+        od.make_dirs(f"rerun/{task.name}")
+        base_data, _ = _task_data(suite, task, ctrl)
+        base_data = scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent)
+        scn = scenario_mod.from_data(sweep_mod.apply_values(base_data, plans[task.name][rec["index"]], suite.source),
+                                     f"{suite.source} ({task.name})")
+        built = runner.build_plants(scn, task.plant)
+        recorder = Recorder(f"save:{od.path / rel}", od.path, scn, list(built))
+        od.register([rel])
+        shape = plants.robot_shape(scn, built, built)
+        if shape is not None:
+            recorder.set_shape(RobotShape(**shape))
+        runs = runner.run(scn, task.plant, recorder.observers(built), built)
+        recorder.finish(run_table(runs, markdown=True), {r.plant: r.trajectory.failure for r in runs})
+        (r,) = runs
+        fl = r.trajectory.failure
+        out.append({"task": task.name, "index": rec["index"], "seed": seed, "composite": rec["composite"], "file": rel,
+                    "final": r.trajectory.final, "status": "ok" if fl is None else "failed",
+                    "failure_t": None if fl is None else fl.t})
+    return out
 
 
 def _write_parquet(path: Path, records: list[dict]) -> None:
@@ -260,7 +339,8 @@ def verify(path: str | Path, tasks: int = 1, workers: int = 1, plugins: tuple[st
     with tempfile.TemporaryDirectory(prefix="ftctrl-bench-verify-") as tmp:
         from ..results import _clean
 
-        fresh = _clean(run_tasks(suite, ctrl, "dev", None, Path(tmp), workers, plugins=plugins, tasks=chosen))
+        fresh = _clean(run_tasks(suite, ctrl, "dev", None, Path(tmp), workers, plugins=plugins, tasks=chosen,
+                                 limit=doc.get("limit")))
     old = [e for e in doc["episodes"] if e["task"] in chosen]
     lines, ok = [], True
     for a, b in zip(old, json.loads(json.dumps(fresh))):

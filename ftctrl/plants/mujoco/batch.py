@@ -69,6 +69,8 @@ class MujocoPlantBatch:
             raise ValueError(f"{B} members but {len(cfgs)} mujoco configs and {len(dists)} disturbances")
         if any(c.forces for c in cfgs):
             raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
+        if any(c.pushes.on for c in cfgs):
+            raise ConfigError("mujoco.pushes", "none in a batched physics run (run such scenarios one by one)")
         if len({members.shared(c) for c in cfgs}) > 1:
             bad = members.differs(cfgs) or [k for k, r in members.RULES.items() if r.keep]
             raise ValueError(f"batch members differ in mujoco.{', mujoco.'.join(bad)}: a batch holds per member only "

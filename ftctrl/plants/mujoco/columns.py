@@ -17,5 +17,5 @@ def columns_of(scn) -> tuple[str, ...]:
     the rate limit's flag where it is on."""
     m = scn.mujoco
     d = scn.disturbance.build().bounds()
-    wrench = (m.disturbance_mapping == "servo_inverse" and any(b > 0 for b in d)) or bool(m.forces)
+    wrench = (m.disturbance_mapping == "servo_inverse" and any(b > 0 for b in d)) or bool(m.forces) or m.pushes.on
     return COLUMNS + (TRACTION_COLUMNS if wrench else ()) + (RATE_COLUMNS if m.rate_limit.mode != "off" else ())

@@ -225,8 +225,8 @@ def robot_envelope(mujoco_data) -> dict[str, float]:
 
 
 def batchable(scn) -> bool:
-    """Raw ``mujoco.forces`` are applied one run at a time; everything else batches."""
-    return not scn.mujoco.forces
+    """Raw ``mujoco.forces`` and ``mujoco.pushes`` are applied one run at a time; everything else batches."""
+    return not scn.mujoco.forces and not scn.mujoco.pushes.on
 
 
 def batch_key(data: dict) -> dict:
