@@ -393,6 +393,9 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
         states = dict(data[f"/ideal/{r['controller.name']}"]["StateChange:state"])  # the lane's label: the series
         want = "failed" if r["status"] != "ok" else ("settled" if r["settling_time"] is not None else "not settled")
         assert states[r["index"]] == [want]
+    # the timeline ends at the last run: an index past it showed the last run's document under its number
+    last = max(t for comps in data.values() for rows_ in comps.values() for t, _ in rows_ if t is not None)
+    assert last == len(rows) - 1
     # a count per pose, a marker per run around it
     counts = [t for _, t in labels_at(data, "/sweep/initial/counts")]
     assert sorted(counts) == sorted(f"settled {sum(1 for r in rows if r['initial.x'] == x and r['settling_time'] is not None)}/2"

@@ -223,7 +223,7 @@ class SweepRecorder(Sink, SweepCharts):
             for i, o in items:
                 idx.append(i)
                 states.append(o)
-                if i + 1 not in mine[s]:
+                if i + 1 not in mine[s] and i + 1 < len(self.sweep.runs):  # no index past the last run on the timeline
                     idx.append(i + 1)
                     states.append("")
             order = np.argsort(idx, kind="stable")
