@@ -136,8 +136,9 @@ def mix(c, towards=(255, 255, 255), f: float = 0.5) -> list[int]:
 
 def shades(colour, n: int) -> list[list[int]]:
     """``n`` shades of one plant's colour (its columns in one panel): the colour itself, then
-    lighter and darker in turn, so that a plant keeps one hue in the 3D view and the plots."""
-    steps = [(None, 0.0), ((255, 255, 255), 0.5), ((0, 0, 0), 0.45), ((255, 255, 255), 0.78), ((0, 0, 0), 0.7)]
+    lighter ones (the viewer's background is dark: a darker shade nearly vanishes on it), so that
+    a plant keeps one hue in the 3D view and the plots."""
+    steps = [(None, 0.0), ((255, 255, 255), 0.45), ((255, 255, 255), 0.75), ((0, 0, 0), 0.3), ((255, 255, 255), 0.9)]
     out = []
     for j in range(n):
         towards, f = steps[j % len(steps)]
