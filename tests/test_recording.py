@@ -58,7 +58,7 @@ def blueprint(path):
             continue
         v = views.setdefault(m.group(1), {})
         last = {c: rb.column(c).to_pylist()[-1] for c in rb.schema.names if c.split(":")[0] in (
-            "ViewBlueprint", "ScalarAxis", "PlotLegend")}
+            "ViewBlueprint", "ScalarAxis", "PlotLegend", "TimeAxis")}
         if m.group(3) is None:
             origin = "/" + last["ViewBlueprint:space_origin"][0].lstrip("/")
             v.update(cls=last["ViewBlueprint:class_identifier"][0], origin=origin, name=last["ViewBlueprint:display_name"][0])
@@ -66,6 +66,8 @@ def blueprint(path):
             v["range"] = last["ScalarAxis:range"][0]
         elif m.group(3) == "PlotLegend":
             v["legend"] = last["PlotLegend:corner"][0]
+        elif m.group(3) == "TimeAxis" and "TimeAxis:view_range" in last:
+            v["time"] = last["TimeAxis:view_range"][0]
     return views
 
 
@@ -228,6 +230,11 @@ def test_panels_are_readable_and_a_failure_is_marked(tmp_path):
                 cols = [rgb(c) for c in data[e]["SeriesLines:colors"][-1][1]]
                 assert np.linalg.norm(cols[0] - robot) < 1.0, e  # the first column in the plant's own colour
                 assert all(np.linalg.norm(c - red) > 80 for c in cols), e
+    # every panel spans the whole run, the MuJoCo-only ones too (they ended at the failure), and
+    # more on the right, where the legend sits over no data
+    spans = {o: v.get("time") for o, v in views.items() if v["cls"] == "TimeSeries"}
+    assert {"/series/slip", "/series/torques", "/series/traction"} <= set(spans)
+    assert all(t is not None and t["start"] == 0 and t["end"] >= 1.1 * 12e9 for t in spans.values()), spans
     # traction: a reference line at 1 (above it the wheels cannot carry the demand)
     _, limit = series(data, "/series/traction/limit")
     assert limit.ravel().tolist() == [1.0, 1.0]
