@@ -414,6 +414,7 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
     for r in rows:
         text = docs[r["index"]][0]
         assert r["run_id"] in text and r["controller.name"] in text and "```yaml" in text and "initial:" in text
+        assert all(md_cells(line) <= 5 for line in text.splitlines() if line.startswith("|"))  # fits its column
     # few chunks: each entity once (and once more for its static style), not once per chunk of runs
     chunks = [ch.entity_path for ch in rr.chunk.RrdReader(str(rrd)).stream()]
     metric = [c for c in chunks if c.startswith("/sweep/metrics/")]

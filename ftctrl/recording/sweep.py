@@ -252,17 +252,12 @@ class SweepRecorder(Sink, SweepCharts):
         rows = []
         for row in r["rows"]:
             m = row["metrics"]
-            rows.append(
-                [
-                    row["plant"],
-                    outcome(row),
-                    m.get("settling_time"),
-                    m.get("fixed_time_bound"),
-                    m.get("energy"),
-                    row.get("failure") or "-",
-                ]
-            )
-        lines += [markdown_table(["plant", "outcome", "settling [s]", "bound [s]", "energy", "failure"], rows), ""]
+            rows.append([row["plant"], outcome(row), m.get("settling_time"), m.get("fixed_time_bound"), m.get("energy")])
+        lines += [markdown_table(["plant", "outcome", "settling [s]", "bound [s]", "energy"], rows), ""]
+        # a failure's reason is a sentence: below the table, not a column cut off at the panel's edge
+        lines += [f"- {row['plant']} failed at t = {fmt_value(row.get('failure_t'))} s: {row.get('failure')}"
+                  for row in r["rows"] if row["status"] != "ok"]
+        lines += [""] if any(row["status"] != "ok" for row in r["rows"]) else []
         if spec is not None:
             lines += [f"resolved scenario (hash `{spec.scenario_hash}`):", "", "```yaml", yaml_text(spec.plain).rstrip(), "```"]
         return "\n".join(lines) + "\n"
