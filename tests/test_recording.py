@@ -58,7 +58,7 @@ def blueprint(path):
             continue
         v = views.setdefault(m.group(1), {})
         last = {c: rb.column(c).to_pylist()[-1] for c in rb.schema.names if c.split(":")[0] in (
-            "ViewBlueprint", "ScalarAxis", "PlotLegend")}
+            "ViewBlueprint", "ScalarAxis", "PlotLegend", "TimeAxis")}
         if m.group(3) is None:
             origin = "/" + last["ViewBlueprint:space_origin"][0].lstrip("/")
             v.update(cls=last["ViewBlueprint:class_identifier"][0], origin=origin, name=last["ViewBlueprint:display_name"][0])
@@ -66,6 +66,8 @@ def blueprint(path):
             v["range"] = last["ScalarAxis:range"][0]
         elif m.group(3) == "PlotLegend":
             v["legend"] = last["PlotLegend:corner"][0]
+        elif m.group(3) == "TimeAxis" and "TimeAxis:view_range" in last:
+            v["time"] = last["TimeAxis:view_range"][0]
     return views
 
 
@@ -228,6 +230,11 @@ def test_panels_are_readable_and_a_failure_is_marked(tmp_path):
                 cols = [rgb(c) for c in data[e]["SeriesLines:colors"][-1][1]]
                 assert np.linalg.norm(cols[0] - robot) < 1.0, e  # the first column in the plant's own colour
                 assert all(np.linalg.norm(c - red) > 80 for c in cols), e
+    # every panel spans the whole run, the MuJoCo-only ones too (they ended at the failure), and
+    # more on the right, where the legend sits over no data
+    spans = {o: v.get("time") for o, v in views.items() if v["cls"] == "TimeSeries"}
+    assert {"/series/slip", "/series/torques", "/series/traction"} <= set(spans)
+    assert all(t is not None and t["start"] == 0 and t["end"] >= 1.1 * 12e9 for t in spans.values()), spans
     # traction: a reference line at 1 (above it the wheels cannot carry the demand)
     _, limit = series(data, "/series/traction/limit")
     assert limit.ravel().tolist() == [1.0, 1.0]
@@ -393,6 +400,9 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
         states = dict(data[f"/ideal/{r['controller.name']}"]["StateChange:state"])  # the lane's label: the series
         want = "failed" if r["status"] != "ok" else ("settled" if r["settling_time"] is not None else "not settled")
         assert states[r["index"]] == [want]
+    # the timeline ends at the last run: an index past it showed the last run's document under its number
+    last = max(t for comps in data.values() for rows_ in comps.values() for t, _ in rows_ if t is not None)
+    assert last == len(rows) - 1
     # a count per pose, a marker per run around it
     counts = [t for _, t in labels_at(data, "/sweep/initial/counts")]
     assert sorted(counts) == sorted(f"settled {sum(1 for r in rows if r['initial.x'] == x and r['settling_time'] is not None)}/2"
@@ -404,6 +414,7 @@ def test_sweep_views_are_the_right_way_up_and_show_each_run(tmp_path):
     for r in rows:
         text = docs[r["index"]][0]
         assert r["run_id"] in text and r["controller.name"] in text and "```yaml" in text and "initial:" in text
+        assert all(md_cells(line) <= 5 for line in text.splitlines() if line.startswith("|"))  # fits its column
     # few chunks: each entity once (and once more for its static style), not once per chunk of runs
     chunks = [ch.entity_path for ch in rr.chunk.RrdReader(str(rrd)).stream()]
     metric = [c for c in chunks if c.startswith("/sweep/metrics/")]
