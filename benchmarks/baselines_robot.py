@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _docs import write_section  # noqa: E402
 
 from ftctrl import sweep  # noqa: E402
-from ftctrl.metrics import wrap_angle  # noqa: E402
+from ftctrl.mathops import wrap as wrap_angle  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
 from ftctrl.tables import fmt, markdown_table  # noqa: E402
 

@@ -51,6 +51,7 @@ sys.path.insert(0, str(ROOT))
 from ftctrl import loop  # noqa: E402
 from ftctrl.controllers.base import Controller  # noqa: E402
 from ftctrl.disturbances import Disturbance, Sin  # noqa: E402
+from ftctrl.mathops import wrap  # noqa: E402
 from ftctrl.plants.mujoco.config import MujocoSpec  # noqa: E402
 from ftctrl.plants.mujoco.plant import MujocoPlant  # noqa: E402
 
@@ -601,7 +602,7 @@ def check_odometry(md: bool) -> tuple[dict, str]:
             wl, wr = r.wheel_vel()
             slip_peak = max(slip_peak, abs(r.R * wl - (v - 0.5 * r.L * wz)), abs(r.R * wr - (v + 0.5 * r.L * wz)))
         xt, yt, tht = r.pose()
-        dth = (odo[2] - tht + math.pi) % (2 * math.pi) - math.pi
+        dth = wrap(odo[2] - tht)
         rows.append({"mu": mu, "status": status or "ok", "true_final": [xt, yt, tht], "odometry_final": odo,
                      "pos_err_m": math.hypot(odo[0] - xt, odo[1] - yt), "heading_err_deg": math.degrees(dth),
                      "true_path_m": path, "peak_long_slip_m_s": slip_peak,

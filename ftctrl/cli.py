@@ -254,6 +254,10 @@ def cmd_list(args) -> int:
             print(f"  {name:32s} {str(scn.plant):6s} {ctrl}, {scn.disturbance.preset}: {desc}")
         except ConfigError as err:
             print(f"  {name:32s} INVALID: {err}")
+    print("plants:")
+    for name in plants.names():
+        entry = plants.get(name)
+        print(f"  {name:14s} {entry.doc}")
     for name in plants.names():  # what each plant lists of its own (the MuJoCo robots)
         listing = plants.get(name).listing
         if listing is not None:

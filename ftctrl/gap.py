@@ -215,7 +215,11 @@ EFFECT_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("run checks", ("metrics", "failure")),
 )
 LABEL_KEYS = ("name", "description")  # change no run
-_PLANT_SECTIONS = {"ideal": "ideal", "mujoco": "mujoco"}  # the section only that plant reads
+def _plant_sections() -> dict[str, str]:
+    """Each registered plant's own scenario section (``PlantEntry.section``: read by that plant only)."""
+    from . import plants
+
+    return {p: plants.get(p).section for p in plants.names() if plants.get(p).section}
 # the effects both plants express, as (group, key on the ideal plant, key on MuJoCo): compared across a plant step
 CROSS_PLANT = (("wheel speed limit", "ideal.actuator.wheel_speed_limit", "mujoco.wheel_speed_limit"),
                ("lag", "ideal.actuator.lag_v, ideal.actuator.lag_omega", "mujoco servos (servo_lag_v, servo_lag_omega), "
@@ -228,8 +232,8 @@ CROSS_PLANT = (("wheel speed limit", "ideal.actuator.wheel_speed_limit", "mujoco
 # MuJoCo's own parameters that the ideal plant has no model of: they come with the plant at a plant step
 WITH_THE_PLANT = ("mujoco.torque_limit", "mujoco.friction", "mujoco.payload_mass", "mujoco.servo_kv")
 # the reading of D0, D1 on either plant: (9) as printed, body-speed errors, forces, none
-READING = {"chained": "as in (9)", "body": "body-speed errors", "wheel_velocity": "as in (9)",
-           "wheel_velocity_body": "body-speed errors", "servo_inverse": "forces", "none": "none"}
+READING = {"chained": "as in (9)", "body": "body-speed errors", "wheel_velocity": "as in (9)", "servo_inverse": "forces",
+           "none": "none", "wheel_velocity_body": "body-speed errors"}  # (the last: body's old name, still read)
 
 
 def effect_group(key: str) -> str:
@@ -257,7 +261,7 @@ def _relevant(scn, plant: str) -> dict:
     data = scn.to_dict()
     for k in LABEL_KEYS:
         data.pop(k, None)
-    for p, section in _PLANT_SECTIONS.items():
+    for p, section in _plant_sections().items():
         if p != plant:
             data.pop(section, None)
     data["plant"] = plant
@@ -343,7 +347,7 @@ def changes(rungs: list[ResolvedRung]) -> list[list[dict] | None]:
                 if not _same(fa.get(k), fb.get(k)):
                     items.append({"group": effect_group(k), "key": k, "old": fa.get(k), "new": fb.get(k)})
         else:
-            own = {_PLANT_SECTIONS[a_plant], _PLANT_SECTIONS[b_plant]}
+            own = {_plant_sections().get(a_plant), _plant_sections().get(b_plant)} - {None}
             for k in sorted(set(fa) | set(fb)):
                 if k.split(".")[0] in own:
                     continue
@@ -423,7 +427,7 @@ def run_identity(scn, plant: str) -> str:
     data = scn.to_dict()
     for k in LABEL_KEYS:
         data.pop(k, None)
-    for p, section in _PLANT_SECTIONS.items():
+    for p, section in _plant_sections().items():
         if p != plant:
             data.pop(section, None)
     data["plant"] = plant

@@ -51,6 +51,26 @@ def _where_scalar(cond: bool, a: float, b: float) -> float:
     return a if cond else b
 
 
+_TAU = 2.0 * math.pi
+
+
+def wrap(x):
+    """The angle ``x`` [rad] wrapped to (-pi, pi], the one wrap of ftctrl (floats and arrays):
+    ``x - 2 pi round(x / 2 pi)``, then -pi moved to pi. An angle already inside (-pi, pi] is
+    returned unchanged, bit for bit (so the chained form's headings, inside (-pi/2, pi/2), are
+    never touched); NaN stays NaN."""
+    if not isinstance(x, (float, int)):
+        x = np.asarray(x, dtype=float)
+        y = x - _TAU * np.round(x / _TAU)
+        return np.where(y <= -math.pi, y + _TAU, y)
+    if not math.isfinite(x):
+        return x - x  # NaN (inf - inf for an infinite angle)
+    if -math.pi < x <= math.pi:
+        return x
+    y = x - _TAU * round(x / _TAU)
+    return y + _TAU if y <= -math.pi else y
+
+
 @dataclass(frozen=True)
 class Ops:
     """A math backend: ``sign``, ``sat`` (clip to [-1, 1]), ``sin``, ``cos``, ``tan``, ``atan``,
@@ -87,10 +107,7 @@ class Ops:
             return self.sat(x / width)
         return self.sign(x)
 
-    @staticmethod
-    def wrap(x):
-        """The angle ``x`` wrapped to (-pi, pi] (``pi - (pi - x) mod 2 pi``; floats and arrays)."""
-        return math.pi - (math.pi - x) % (2.0 * math.pi)
+    wrap = staticmethod(wrap)  # the one angle wrap (the module's): (-pi, pi]
 
 
 SCALAR = Ops("scalar", _sign_scalar, _sat_scalar, math.sin, math.cos, math.tan, math.atan, math.atan2, _sinc_scalar,

@@ -27,6 +27,7 @@ import numpy as np
 
 from . import theory
 from .loop import Trajectory
+from .mathops import wrap
 from .registration import Registry
 
 
@@ -81,12 +82,6 @@ def _last_true(mask: np.ndarray, k0: int) -> np.ndarray:
     n = mask.shape[0]
     rev = np.argmax(mask[::-1], axis=0)
     return np.where(mask.any(axis=0), k0 + n - 1 - rev, -1)
-
-
-def wrap_angle(th):
-    """A heading in (-pi, pi] (a unicycle that turned once around is back at heading 0); exact for
-    |theta| < pi, so the chained form's headings are unchanged."""
-    return th - 2.0 * math.pi * np.round(th / (2.0 * math.pi))
 
 
 def _sum0(v: np.ndarray) -> np.ndarray:
@@ -177,7 +172,7 @@ class Settling(Accumulator):
 
     def result(self, b, final, failed, n_rows, m):
         tol, dt = self.ctx.tolerance, self.ctx.dt
-        fx, fy, fth = abs(final["x"]), abs(final["y"]), abs(float(wrap_angle(final["theta"])))
+        fx, fy, fth = abs(final["x"]), abs(final["y"]), abs(float(wrap(final["theta"])))
         fe = {"all": max(fx, fy, fth), "x": fx, "y": fy, "theta": fth}
         lo = self.last_out
 
@@ -545,7 +540,7 @@ class FinalWindow(Accumulator):
     def result(self, b, final, failed, n_rows, m):
         if failed:
             return {"final_window_error": None}
-        fe = max(abs(final["x"]), abs(final["y"]), abs(float(wrap_angle(final["theta"]))))
+        fe = max(abs(final["x"]), abs(final["y"]), abs(float(wrap(final["theta"]))))
         return {"final_window_error": float(max(self.peak[b], fe))}
 
 
@@ -601,9 +596,9 @@ class BatchMetrics:
     def _pose(self, block):
         c = self.col
         if not self.pose_from_state:  # the true pose, where the plant logs it (noise, odometry)
-            return block[:, c["x"]], block[:, c["y"]], wrap_angle(block[:, c["theta"]])
+            return block[:, c["x"]], block[:, c["y"]], wrap(block[:, c["theta"]])
         s0, s1, s2 = (block[:, c[n]] for n in self.state_names)
-        return s0, s1, (np.arctan(s2) if self.chained else wrap_angle(s2))
+        return s0, s1, (np.arctan(s2) if self.chained else wrap(s2))
 
     def update(self, k0: int, block: np.ndarray, alive: np.ndarray) -> None:
         """Rows k0 .. k0 + len(block) - 1; ``alive`` (rows, batch) marks rows that exist."""

@@ -15,6 +15,7 @@ import numpy as np
 
 from . import metrics, plants
 from .loop import BLOCK_ROWS, Trajectory, simulate, simulate_batch_metrics
+from .mathops import wrap
 from .scenario import Scenario
 
 
@@ -179,7 +180,7 @@ def comparison(a: Run, b: Run) -> dict:
     dx = ca["x"][:n] - cb["x"][:n]
     dy = ca["y"][:n] - cb["y"][:n]
     pos = np.hypot(dx, dy)
-    dth = np.angle(np.exp(1j * (ca["theta"][:n] - cb["theta"][:n])))
+    dth = wrap(ca["theta"][:n] - cb["theta"][:n])
     sa, sb = a.metrics.get("settling_time"), b.metrics.get("settling_time")
     return {
         "max_position_deviation": float(np.max(pos)),

@@ -157,8 +157,7 @@ class IdealSpec:
     actuator: ActuatorSpec = param(ActuatorSpec(), "a wheel speed limit and servo lags on the unicycle (off by default)")
     disturbance_reading: Literal["chained", "body"] = param(
         "chained", "unicycle model: D0, D1 as in (9) (chained: v + D0 / cos(theta), omega + D1 cos^2(theta)) or as "
-                   "body-speed errors (body: v + D0 [m/s], omega + D1 [rad/s], as mujoco.disturbance_mapping: "
-                   "wheel_velocity_body)")
+                   "body-speed errors (body: v + D0 [m/s], omega + D1 [rad/s], as mujoco.disturbance_mapping: body)")
 
     def __post_init__(self):
         if self.actuator.active and self.model != "unicycle":
@@ -304,7 +303,7 @@ def chained_form_use(scn: Scenario) -> str | None:
       ``ideal.disturbance_reading: chained``; on the robot with ``mujoco.disturbance_mapping:
       wheel_velocity`` (``v + D0 / cos(theta)``) or ``servo_inverse`` (the chassis force
       ``b_v D0 / cos(theta)`` along the heading, whose sideways part is ``tan(theta)`` times it).
-      ``wheel_velocity_body`` and ``none`` do not (D1 enters as ``D1 cos^2(theta)``, nowhere singular);
+      ``body`` and ``none`` do not (D1 enters as ``D1 cos^2(theta)``, nowhere singular);
     - a plant registered by a plug-in (ftctrl cannot tell what it does with the heading)."""
     ctrl = controllers.get(scn.controller.name)
     if ctrl.coordinates == "chained":
@@ -587,6 +586,9 @@ def warnings(scn: Scenario) -> list[str]:
     if T1 is not None and T1 >= scn.duration:
         out.append(f"controller.gains.T1: {T1:g} s is not before the end of the run (duration {scn.duration:g} s); "
                    "the switch at T1 never happens")
+    if getattr(scn.mujoco, "_old_mapping", False):
+        out.append("mujoco.disturbance_mapping: wheel_velocity_body is the old name of body (the same body-speed reading, "
+                   "as ideal.disturbance_reading: body); write body")
     return out
 
 

@@ -270,7 +270,7 @@ def test_baseline_settles_from_five_decades_of_initial_distance(case):
 def test_aicardi_may_settle_at_a_heading_of_2_pi_which_the_settling_metric_counts():
     """From (0.7158, 0.6982, 1.17), in front of the goal, alpha = wrap(-3.54) = 2.74: the robot
     reverses, turns left and ends at the goal pose with theta = 2 pi (measured). The ideal unicycle
-    plant does not wrap theta; the metrics take the heading modulo 2 pi (``metrics.wrap_angle``,
+    plant does not wrap theta; the metrics take the heading modulo 2 pi (``mathops.wrap``,
     as the MuJoCo plant's atan2 does), so the run settles at 15.2 s."""
     (run,) = runner.run(scn("aicardi1995", (0.7158, 0.6982, 1.17), "unicycle", duration=40.0))
     f = run.trajectory.final

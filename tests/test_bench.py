@@ -16,6 +16,7 @@ from scipy import stats as st
 from ftctrl import cli, metrics, runner, scenario
 from ftctrl.bench import board, scores, seeds, stats, suite
 from ftctrl.config import ConfigError
+from ftctrl.mathops import wrap
 
 SALT = b"the maintainers' secret salt"
 
@@ -183,9 +184,9 @@ def test_body_inputs_and_final_window_against_the_trajectory():
     assert math.isclose(r.metrics["tv_body"], float(tv), rel_tol=1e-9)
     k = len(tr.columns["x"]) - int(round(metrics.FINAL_WINDOW_S / dt))
     c = tr.columns
-    e = np.maximum(np.maximum(np.abs(c["x"][k:]), np.abs(c["y"][k:])), np.abs(metrics.wrap_angle(c["theta"][k:])))
+    e = np.maximum(np.maximum(np.abs(c["x"][k:]), np.abs(c["y"][k:])), np.abs(wrap(c["theta"][k:])))
     f = tr.final
-    fe = max(abs(f["x"]), abs(f["y"]), abs(float(metrics.wrap_angle(f["theta"]))))
+    fe = max(abs(f["x"]), abs(f["y"]), abs(float(wrap(f["theta"]))))
     assert math.isclose(r.metrics["final_window_error"], max(float(e.max()), fe), rel_tol=1e-12)
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ftctrl import controllers, runner, scenario
-from ftctrl.metrics import wrap_angle
+from ftctrl.mathops import wrap as wrap_angle
 
 DT = 1e-3
 ENV = scenario.default_envelope()  # the warehouse AMR's (the default robot), for the robot-scaled presets

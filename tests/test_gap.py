@@ -118,7 +118,7 @@ def test_a_rungs_overrides_reach_the_compiled_model(tmp_path):
         act = robot.model.actuator(robot.cfg.robot.left_actuator)
         assert act.forcerange[1] == base.geo.torque_limit == 6.0 and act.ctrlrange[1] == base.geo.w_max == 20.0
         assert robot.model.geom_friction[wheel_geom][0] == base.model.geom_friction[wheel_geom][0] == 1.0
-    assert rungs["mujoco"].scenario.mujoco.disturbance_mapping == "wheel_velocity_body"
+    assert rungs["mujoco"].scenario.mujoco.disturbance_mapping == "body"
     assert rungs["actuator_lag"].scenario.ideal.disturbance_reading == "body"
     lag = rungs["actuator_lag"].scenario.ideal.actuator
     params = gap.robot_parameters(base_scn := scenario.load(path, SHORT))

@@ -10,7 +10,7 @@ import pytest
 from ftctrl import runner, scenario
 from ftctrl.cli import main
 from ftctrl.config import ConfigError
-from ftctrl.metrics import wrap_angle
+from ftctrl.mathops import wrap as wrap_angle
 
 SINE = {"D0": [{"type": "sin", "amplitude": 0.02, "frequency": 1.0}],
         "D1": [{"type": "sin", "amplitude": 0.05, "frequency": 1.0}]}
@@ -101,7 +101,7 @@ def test_the_chained_form_still_refuses_a_heading_past_pi_half(patch, why):
 
 @pytest.mark.parametrize("patch", [
     {"disturbance": SINE, "ideal": {"model": "unicycle", "disturbance_reading": "body"}},
-    {"plant": "mujoco", "control_dt": 1e-3, "disturbance": SINE, "mujoco": {"disturbance_mapping": "wheel_velocity_body"}},
+    {"plant": "mujoco", "control_dt": 1e-3, "disturbance": SINE, "mujoco": {"disturbance_mapping": "body"}},
     {"plant": "mujoco", "control_dt": 1e-3, "disturbance": SINE, "mujoco": {"disturbance_mapping": "none"}},
     # D1 alone enters as D1 cos^2(theta): nowhere singular
     {"disturbance": {"D1": SINE["D1"]}},

@@ -93,3 +93,11 @@ def test_the_plan_from_the_scenario_equals_the_built_plants():
         assert plan.steps_per_control == built.n_sub == n and bool(plan.notes) == noted
         assert n * built.model.opt.timestep == pytest.approx(scn.control_dt, rel=1e-12)
     assert limits.check_run(scn, ["ideal"]) == []  # the ideal plant has no notes, one step per control step
+
+
+def test_list_shows_each_plant_with_its_entry_doc(capsys):
+    assert cli.main(["list"]) == 0
+    out = capsys.readouterr().out
+    for name in plants.names():
+        assert f"  {name:14s} {plants.get(name).doc}\n" in out
+    assert "robots (mujoco.model: NAME or NAME:VARIANT" in out  # the MuJoCo entry's own listing

@@ -302,23 +302,23 @@ def test_rate_limit_metrics_and_batch_equal_single_runs():
         assert_batch_equals_singles(runner.run_batch_metrics(one[0], "mujoco", ics[:1], nthread=1, members=one), one, ics[:1])
 
 
-def test_wheel_velocity_body_set_points_by_hand_and_no_singularity():
+def test_body_reading_set_points_by_hand_and_no_singularity():
     # body reading: v' = v + D0, omega' = omega + D1 for unicycle inputs (0.5, 0.4), D0 = 0.1, D1 = 0.2:
     #   v' = 0.6 m/s, omega' = 0.6 rad/s, omega' L/2 = 0.132 m/s,
     #   w_l = (0.6 - 0.132) / 0.08 = 5.85 rad/s, w_r = (0.6 + 0.132) / 0.08 = 9.15 rad/s, at any heading
     for th in (0.3, 1.5707):
-        plant = MujocoPlant(mapping("wheel_velocity_body"), (0.0, 0.0, th), CONST, DT, 10, inputs="unicycle")
+        plant = MujocoPlant(mapping("body"), (0.0, 0.0, th), CONST, DT, 10, inputs="unicycle")
         plant.step(0, 0.5, 0.4)
         c = plant.columns(None, 0, 1)
         assert (c["wheel_cmd_l"][0], c["wheel_cmd_r"][0]) == pytest.approx((5.85, 9.15), abs=1e-9)
     # chained inputs (0.5, 0.4) at theta = 0.3 go through (8) first: v = 0.5 / 0.9553365 = 0.5233758,
     # omega = 0.4 * 0.9126678 = 0.3650671, then + D: v' = 0.6233758, omega' = 0.5650671,
     # omega' L/2 = 0.1243148, w_l = (0.6233758 - 0.1243148) / 0.08 = 6.238263 rad/s
-    plant = MujocoPlant(mapping("wheel_velocity_body"), (0.0, 0.0, 0.3), CONST, DT, 10)
+    plant = MujocoPlant(mapping("body"), (0.0, 0.0, 0.3), CONST, DT, 10)
     plant.step(0, 0.5, 0.4)
     assert plant.columns(None, 0, 1)["wheel_cmd_l"][0] == pytest.approx(6.238263, abs=1e-5)
     # a unicycle controller turns through pi/2 with D0 != 0 and does not fail
-    turn = MujocoPlant(mapping("wheel_velocity_body"), (0.0, 0.0, 1.2), CONST, DT, 2000, inputs="unicycle")
+    turn = MujocoPlant(mapping("body"), (0.0, 0.0, 1.2), CONST, DT, 2000, inputs="unicycle")
     for k in range(1500):
         turn.step(k, 0.0, 1.0)
     assert turn.true_pose()[2] > math.pi / 2

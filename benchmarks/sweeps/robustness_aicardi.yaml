@@ -1,10 +1,10 @@
 # The robustness Monte Carlo of robustness.yaml for the classical baseline: aicardi1995 inside the
-# robot's envelope, with D0, D1 as body-speed errors of the wheels (wheel_velocity_body: the same
+# robot's envelope, with D0, D1 as body-speed errors of the wheels (body: the same
 # physical wheel-speed error for any controller, nothing singular). Issue 11's calibration target:
 # a controller that works on real robots settles in at least 95 % of these runs.
 name: robustness_aicardi
 base: robustness_base.yaml
-set: {controller: {name: aicardi1995, preset: robot}, mujoco.disturbance_mapping: wheel_velocity_body}
+set: {controller: {name: aicardi1995, preset: robot}, mujoco.disturbance_mapping: body}
 axes:
   - random:
       n: 200

@@ -10,7 +10,7 @@
 #
 # The disturbance keeps one reading across the ideal-to-MuJoCo step: D0, D1 as body-speed errors
 # (`ideal.disturbance_reading: body` on the ideal rungs, `mujoco.disturbance_mapping:
-# wheel_velocity_body` on the robot), so that the step `mujoco` measures the plant alone. Later rungs
+# body` on the robot), so that the step `mujoco` measures the plant alone. Later rungs
 # change the reading: body-speed errors -> wheel-velocity errors as in (9) -> forces; each replaces
 # the reading before it (it does not add to it) and is one effect, "disturbance reading".
 #
@@ -55,8 +55,8 @@ rungs:
     set: {ideal.actuator.lag_v: "@robot.servo_lag_v", ideal.actuator.lag_omega: "@robot.servo_lag_omega"}
   - name: mujoco
     plant: mujoco
-    doc: "plant: MuJoCo (wheel contact and slip, the servos with the robot's 6 N m torque limit, the scenario's friction), same wheel speed limit, D0, D1 still body-speed errors (wheel_velocity_body), ground-truth feedback"
-    set: {mujoco.disturbance_mapping: wheel_velocity_body, mujoco.feedback: ground_truth, mujoco.noise.position_std: 0.0,
+    doc: "plant: MuJoCo (wheel contact and slip, the servos with the robot's 6 N m torque limit, the scenario's friction), same wheel speed limit, D0, D1 still body-speed errors (body), ground-truth feedback"
+    set: {mujoco.disturbance_mapping: body, mujoco.feedback: ground_truth, mujoco.noise.position_std: 0.0,
           mujoco.noise.heading_std: 0.0}
   - name: disturbance_wheel_velocity
     plant: mujoco

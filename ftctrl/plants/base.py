@@ -134,3 +134,10 @@ class BatchPlant(Protocol):
 def singularity_reason(theta_max: float) -> str:
     """The failure reason of the map (8) near |theta| = pi/2 (one wording for every plant)."""
     return f"tan(theta) singularity: |theta| > pi/2 - theta_margin = {theta_max:.6g} rad (map (8) is singular at pi/2)"
+
+
+def disturbance_singularity_reason(theta_max: float, where: str) -> str:
+    """The failure reason of a run whose disturbance D0 enters a unicycle as D0 / cos(theta) past
+    ``theta_max`` (``where``: how it enters, the plant's own words), in the one wording of
+    :func:`singularity_reason`."""
+    return f"disturbance singularity: |theta| > pi/2 - theta_margin = {theta_max:.6g} rad, where D0 of (9) {where}"

@@ -33,7 +33,7 @@ import numpy as np
 from ..disturbances import Disturbance
 from ..mathops import ARRAY, SCALAR, Ops
 from . import PlantEntry, register
-from .base import Plant, RunFailure, singularity_reason
+from .base import Plant, RunFailure, disturbance_singularity_reason, singularity_reason
 
 Model = Literal["chained", "unicycle"]
 
@@ -424,8 +424,7 @@ def _reason(s, model, lim, theta_max, z2_max, d0_singular=False) -> str:
     if abs(s[0]) > lim or abs(s[1]) > lim:
         return f"state blow-up: |x| or |y| > state_limit = {lim:g} m"
     if d0_singular:
-        return (f"disturbance singularity: |theta| > pi/2 - theta_margin = {theta_max:.6g} rad, where D0 of (9) perturbs "
-                "dx/dt and enters the unicycle plant as D0 / cos(theta)")
+        return disturbance_singularity_reason(theta_max, "perturbs dx/dt and enters the unicycle plant as D0 / cos(theta)")
     return singularity_reason(theta_max)
 
 

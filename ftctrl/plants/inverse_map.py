@@ -59,7 +59,7 @@ def wheel_velocity_inputs(ops: Ops, a, b, d0, d1, theta, chained: bool, body: bo
       ``v' = v + D0 / cos(theta)``, ``omega' = omega + D1 cos^2(theta)`` (singular at
       ``|theta| = pi/2`` when D0 != 0: the plant fails there, as the ideal unicycle plant does).
 
-    ``body`` (``disturbance_mapping: wheel_velocity_body``): D0, D1 are body-speed errors
+    ``body`` (``mujoco.disturbance_mapping: body``): D0, D1 are body-speed errors
     instead, ``v' = v + D0`` [m/s], ``omega' = omega + D1`` [rad/s], whatever the heading and the
     controller's coordinates (chained inputs go through (8) first): the same physical wheel-speed
     error for every controller, and nothing singular (the (9) reading asks a robot heading along y

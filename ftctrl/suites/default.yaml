@@ -56,10 +56,10 @@ tasks:
     tier: 3
     why: >-
       The paper's disturbance cases on the robot as body-speed errors (mujoco.disturbance_mapping:
-      wheel_velocity_body): within the wheels' traction, so a robust law can reject them.
+      body): within the wheels' traction, so a robust law can reject them.
     base: physics_case1_anftsmc
     plant: mujoco
-    set: {mujoco.disturbance_mapping: wheel_velocity_body}
+    set: {mujoco.disturbance_mapping: body}
     horizon: 20.0
     tolerance: 0.02
     start: {radius: [0.3, 1.5], heading: [-3.14159, 3.14159]}
@@ -87,7 +87,7 @@ tasks:
       localisation sees. Sign-based laws chatter on the noise.
     base: physics_case1_anftsmc
     plant: mujoco
-    set: {mujoco.disturbance_mapping: wheel_velocity_body, mujoco.feedback: odometry, mujoco.noise.position_std: 0.005,
+    set: {mujoco.disturbance_mapping: body, mujoco.feedback: odometry, mujoco.noise.position_std: 0.005,
           mujoco.noise.heading_std: 0.005}
     horizon: 20.0
     tolerance: 0.02
@@ -130,7 +130,7 @@ tasks:
       top speed and spin rate, scenarios/tb3_case2_anftsmc.yaml) as body-speed errors.
     base: tb3_case2_anftsmc
     plant: mujoco
-    set: {mujoco.disturbance_mapping: wheel_velocity_body}
+    set: {mujoco.disturbance_mapping: body}
     horizon: 20.0
     tolerance: 0.02
     start: {radius: [0.2, 0.8], heading: [-3.14159, 3.14159]}

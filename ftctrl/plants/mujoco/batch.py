@@ -119,8 +119,8 @@ class MujocoPlantBatch:
             self.d_bounds = [d.bounds() for d in dists]  # per member, for the metrics
         # wheel_velocity: D0, D1 added to the inputs (as MujocoPlant); D0 / cos(theta) for a unicycle controller
         any_d = bool(np.any(self.D_at[0]) or np.any(self.D_at[1]))
-        self._wheel_body = self.cfg.disturbance_mapping == "wheel_velocity_body"
-        self._wheel_d = self.cfg.disturbance_mapping in ("wheel_velocity", "wheel_velocity_body") and any_d
+        self._wheel_body = self.cfg.disturbance_mapping == "body"
+        self._wheel_d = self.cfg.disturbance_mapping in ("wheel_velocity", "body") and any_d
         self._d0_singular = self._wheel_d and inputs == "unicycle" and not self._wheel_body and bool(np.any(self.D_at[0]))
         self._singular_reason = (disturbance_singularity_reason if inputs == "unicycle" else singularity_reason)(self.theta_max)
         # the rate limit (per member: the torque limit and the inertias may differ)

@@ -107,10 +107,11 @@ class MujocoSpec:
     )
     feedback: Literal["ground_truth", "odometry"] = param("ground_truth", "source of the controller's state")
     noise: SensorNoise = param(SensorNoise(), "feedback noise")
-    disturbance_mapping: Literal["servo_inverse", "wheel_velocity", "wheel_velocity_body", "none"] = param(
+    disturbance_mapping: Literal["servo_inverse", "wheel_velocity", "body", "wheel_velocity_body", "none"] = param(
         "servo_inverse", "how D0, D1 reach the robot: servo_inverse: a force and yaw torque on the chassis; wheel_velocity: "
-        "added to the inputs before the inverse map, as wheel-speed errors; wheel_velocity_body: added to the body speeds "
-        "v [m/s] and omega [rad/s] (README of the model)"
+        "added to the inputs before the inverse map, as wheel-speed errors; body: added to the body speeds v [m/s] and "
+        "omega [rad/s], the reading of ideal.disturbance_reading: body (README of the model; wheel_velocity_body: its "
+        "old name, still read, with a warning)"
     )
     forces: tuple[Force, ...] = param((), "extra applied forces/torques")
     rate_limit: RateLimit = param(RateLimit(), "acceleration limit on the wheel set-points (off by default)")
@@ -119,6 +120,9 @@ class MujocoSpec:
     def __post_init__(self):
         if not self.model:
             raise ConfigError("model", "a bundled robot's name or a path to an MJCF file", self.model)
+        if self.disturbance_mapping in DEPRECATED_MAPPINGS:  # the old spelling: the same reading
+            object.__setattr__(self, "disturbance_mapping", DEPRECATED_MAPPINGS[self.disturbance_mapping])
+            object.__setattr__(self, "_old_mapping", True)
 
     def n_terms(self) -> int:
         """Terms of the raw ``forces`` (counted against ``--limit terms`` with the disturbance's)."""
@@ -139,3 +143,5 @@ class MujocoSpec:
 
 
 _LATER_KEYS = ("rate_limit",)
+# old spellings of a disturbance_mapping, read as the new one (scenario.warnings says so)
+DEPRECATED_MAPPINGS = {"wheel_velocity_body": "body"}

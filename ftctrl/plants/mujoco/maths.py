@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 
 from ...mathops import Ops
+from ..base import disturbance_singularity_reason as _disturbance_reason
+from ..base import singularity_reason  # noqa: F401  (the one wording, for the plant and the batch)
 
 UPRIGHT_MIN = 0.5  # cos of the largest chassis tilt before a run counts as flipped (60 degrees)
 
@@ -49,15 +51,6 @@ def heading_ok(theta, theta_max):
     return abs(theta) <= theta_max
 
 
-def singularity_reason(theta_max: float) -> str:
-    return f"tan(theta) singularity: |theta| > pi/2 - theta_margin = {theta_max:.6g} rad (feedback heading)"
-
-
-def wrap(a):
-    """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
 def odometry(ops: Ops, pose, enc, q_l, q_r, radius, track):
     """Dead reckoning over one control step: the new ``(x, y, theta)`` from ``pose`` and the
     wheel encoder increments ``q - enc`` [rad] (midpoint heading)."""
@@ -65,13 +58,7 @@ def odometry(ops: Ops, pose, enc, q_l, q_r, radius, track):
     ds, dth = 0.5 * radius * (dl + dr), radius * (dr - dl) / track
     x, y, th = pose
     mid = th + 0.5 * dth
-    return x + ds * ops.cos(mid), y + ds * ops.sin(mid), wrap(th + dth)
-
-
-def with_noise(pose, e0, e1, e2, position_std, heading_std):
-    """``pose`` plus ``std`` times the standard normals ``e0, e1`` (x, y [m]) and ``e2`` (theta)."""
-    x, y, th = pose
-    return x + position_std * e0, y + position_std * e1, th + heading_std * e2
+    return x + ds * ops.cos(mid), y + ds * ops.sin(mid), ops.wrap(th + dth)
 
 
 def slips(vx, vy, gz, w_l, w_r, radius, track):
@@ -83,8 +70,7 @@ def slips(vx, vy, gz, w_l, w_r, radius, track):
 
 
 def disturbance_singularity_reason(theta_max: float) -> str:
-    return (f"disturbance singularity: |theta| > pi/2 - theta_margin = {theta_max:.6g} rad (feedback heading), where D0 "
-            "of (9) enters the unicycle inputs as D0 / cos(theta) (disturbance_mapping: wheel_velocity)")
+    return _disturbance_reason(theta_max, "enters the unicycle inputs as D0 / cos(theta) (disturbance_mapping: wheel_velocity)")
 
 
 def traction_ratios(fx, fy, tau, force_available, torque_available):

@@ -136,8 +136,8 @@ class MujocoPlant(Plant):
         self._forces = RawForces(cfg.forces, self.model, self.chassis, self.dt, self.n_steps) if cfg.forces else None
         # wheel_velocity: D0, D1 (at the hold starts) added to the inputs; a unicycle controller
         # then meets D0 / cos(theta), singular at +-pi/2 (a failure there, as on the ideal plant)
-        self._wheel_body = cfg.disturbance_mapping == "wheel_velocity_body"
-        self._wheel_d = cfg.disturbance_mapping in ("wheel_velocity", "wheel_velocity_body") and bool(
+        self._wheel_body = cfg.disturbance_mapping == "body"
+        self._wheel_d = cfg.disturbance_mapping in ("wheel_velocity", "body") and bool(
             np.any(self.D_at[0]) or np.any(self.D_at[1]))
         self._d_hold = tuple(self.D_at[i].tolist() for i in range(2)) if self._wheel_d else None
         self._d0_singular = self._wheel_d and not self._chained and not self._wheel_body and bool(np.any(self.D_at[0]))
