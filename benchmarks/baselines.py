@@ -7,7 +7,7 @@ and ``posq`` (``bench_mr``, ``robot``) on the ideal unicycle plant (7) and
 100 m in 20 seeded directions each (headings uniform in (-1.2, 1.2) rad), and prints per
 controller and distance: runs, failures, settled, median and worst settling time. Settling is
 max(|x|, |y|, |theta|) <= 0.01 to the end with the heading wrapped to (-pi, pi] (the ideal
-unicycle plant does not wrap it; ``settling_time`` in summaries does, ``ftctrl/metrics.py``, and the
+unicycle plant does not wrap it; ``settling_time`` in summaries does, ``ftctrl/metrics/``, and the
 column "settling_time differs" counts the runs where the two disagree: 0 expected). Then the paper's cases (42)-(44)
 from the bundled start (1, 1, atan 0.5): status, failure and final error.
 

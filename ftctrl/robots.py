@@ -53,7 +53,7 @@ def variants(name: str) -> dict[str, Variant]:
     path = models_dir() / name / "variants.yaml"
     if not path.is_file():
         return {}
-    from .scenario import read_yaml
+    from .yamlio import read_yaml
 
     data = read_yaml(path, what="variants") or {}
     out = {}

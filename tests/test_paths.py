@@ -64,7 +64,7 @@ def test_set_path_is_relative_to_the_working_directory(project, monkeypatch, cap
 
 def test_bundled_model_names_keep_the_hash_independent_of_the_install(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    scn = scenario.load(Path(sweep.__file__).parent.parent / "scenarios" / "physics_case1_anftsmc.yaml")
+    scn = scenario.load(Path(__file__).resolve().parents[1] / "scenarios" / "physics_case1_anftsmc.yaml")
     assert scn.mujoco.model == "models/warehouse_amr/scene.xml"
 
 

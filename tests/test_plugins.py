@@ -42,7 +42,7 @@ def readme_code() -> str:
 @pytest.fixture(autouse=True)
 def isolated(monkeypatch):
     """Plugins loaded in-process by a test do not leak into the registry of the other tests."""
-    monkeypatch.setattr(controllers, "_REGISTRY", controllers._REGISTRY.copy())
+    monkeypatch.setattr(controllers.registry, "_REGISTRY", controllers.registry._REGISTRY.copy())
     monkeypatch.setattr(terms, "_TERMS", terms._TERMS.copy())
     for name in plants.names():  # the built-ins registered first: registered in the copy, they would go with it
         plants.get(name)

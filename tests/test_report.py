@@ -11,6 +11,7 @@ from ftctrl.report import claims as C
 from ftctrl.report import robot as RB
 from ftctrl.report import sections
 from ftctrl.report import sensitivity as S
+from ftctrl.report import sensitivity_text as T
 from ftctrl.report.runs import Results
 
 LABELS = [f"diag r={r:g}" for r in (0.1, 1, 10, 100)]
@@ -285,13 +286,13 @@ def test_summary_finds_where_the_paper_is_reproduced():
     s = S.summarise(_rows(plan, settle_of), plan, 0.01)
     g = next(x for x in s["gains"] if x["gain"] == "a")
     assert [v["factor"] for v in g["values"]] == [0.1, 1.0, 10.0]
-    assert S.ranges_text(g["values"], "c1") == "1 (all)"
-    assert S.ranges_text(g["values"], "c3") == "0.01 (case 2); 1 (all)"
-    assert S.nearest(g["values"])["value"] == pytest.approx(1.0)
-    assert S.reproduces(s) == ["ANFTSMC a = 1"]
-    assert "ANFTSMC a = 1" in S.verdict_text(s)
+    assert T.ranges_text(g["values"], "c1") == "1 (all)"
+    assert T.ranges_text(g["values"], "c3") == "0.01 (case 2); 1 (all)"
+    assert T.nearest(g["values"])["value"] == pytest.approx(1.0)
+    assert T.reproduces(s) == ["ANFTSMC a = 1"]
+    assert "ANFTSMC a = 1" in T.verdict_text(s)
     v = next(x for x in s["gains"] if x["gain"] == "v_i")
-    assert S.ranges_text(v["values"], "c10") == "-" and S.nearest(v["values"]) is None
+    assert T.ranges_text(v["values"], "c10") == "-" and T.nearest(v["values"]) is None
     assert s["map"]["gains"] == ["a", "h2"] and len(s["map"]["cells"]) == len(plan.map_factors)
 
 
@@ -299,11 +300,11 @@ def test_nobody_reproduces_the_paper_says_so():
     # every setting settles at 5.4 s from r = 0.1 m and never from r = 100 m
     plan = S.Plan(tuple(g for g in S.GAINS if g.name == "a"), (0.1, 1.0, 10.0), (0.1, 1.0), (-1, 2, 2), 1)
     s = S.summarise(_rows(plan, lambda e, case, r: 5.4 if r < 50 else None), plan, 0.01)
-    assert S.reproduces(s) == []
-    text = S.verdict_text(s)
+    assert T.reproduces(s) == []
+    text = T.verdict_text(s)
     assert text.startswith("No single change of a printed gain")
     assert "on the radii up to 10 m the printed gains already meet it" in text
     # and when only a larger a settles on the small radii, that is the nearest change
     s = S.summarise(_rows(plan, lambda e, case, r: 5.4 if r < 50 and e.get("controller.gains.a", 0) > 0.5 else None),
                     plan, 0.01)
-    assert "the nearest single changes that do are a = 1 (Table GA10)" in S.verdict_text(s)
+    assert "the nearest single changes that do are a = 1 (Table GA10)" in T.verdict_text(s)

@@ -94,8 +94,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..config import param
-from . import register
 from .base import Controller, RobotScaled
+from .registry import register
 
 _ROBOT_MARGIN = 0.8  # share of the robot's wheel-speed envelope the preset ``robot`` may use
 

@@ -60,9 +60,9 @@ import math
 from dataclasses import dataclass
 
 from ..config import param
-from . import register
 from .aicardi1995 import _ROBOT_MARGIN, Aicardi1995, AicardiGains
 from .base import Controller, RobotScaled
+from .registry import register
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..config import param
-from . import register
 from .nftsmc import SwitchingController, SwitchingGains, _nan_like, adaptation_weight, fixed_time_u0, sliding_u1
+from .registry import register
 
 
 @dataclass(frozen=True)

@@ -44,8 +44,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..config import param
-from . import register
 from .base import Controller
+from .registry import register
 
 
 @dataclass(frozen=True)

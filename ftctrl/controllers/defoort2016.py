@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ..config import param
-from . import register
 from .base import Controller
+from .registry import register
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,8 @@ from dataclasses import dataclass
 
 from ..config import ConfigError, param
 from ..mathops import Ops
-from . import register
 from .base import Controller
+from .registry import register
 
 
 @dataclass(frozen=True)

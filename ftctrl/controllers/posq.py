@@ -57,9 +57,9 @@ import math
 from dataclasses import dataclass
 
 from ..config import param
-from . import register
 from .aicardi1995 import _ROBOT_MARGIN
 from .base import Controller, RobotScaled
+from .registry import register
 
 
 def _envelope(e) -> dict[str, float]:

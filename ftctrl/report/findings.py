@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 
 from ..tables import fmt
-from . import sensitivity as sens
+from . import sensitivity_text as sens
 from .claims import CLAIMS
 from .runs import CASES, Results
 

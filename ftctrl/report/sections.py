@@ -12,7 +12,7 @@ from dataclasses import replace
 
 from ..tables import fmt, markdown_table
 from . import robot as robot_mod
-from . import sensitivity as sens
+from . import sensitivity_text as sens
 from . import thresholds as thresholds_mod
 from .claims import CLAIMS, Claim
 from .runs import CASES, CONTROLLERS, Results, settle_text

@@ -203,7 +203,7 @@ def setting_rows(summary: dict, settings: list[tuple[str, dict]]) -> str:
 def named_settings(summary: dict, top: int = 3) -> list[tuple[str, dict]]:
     """The printed gains and the ``top`` single changes of an ANFTSMC gain that let the most runs
     settle (as the findings name them): ``[(label, value entry), ...]``."""
-    from . import sensitivity as sens
+    from . import sensitivity_text as sens
 
     gains = [g for g in summary["gains"] if g["controller"] == sens.ANFTSMC]
     out = [("printed gains", sens._printed_entry(gains[0]))]

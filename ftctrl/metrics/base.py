@@ -1,0 +1,131 @@
+"""The reference metric functions on whole signals, the batch helpers, and the accumulator base
+class (:class:`Accumulator`) with its :class:`Context`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def settling_time(t: np.ndarray, e: np.ndarray, tol: float) -> float | None:
+    """Earliest sample time after which ``|e|`` stays within ``tol`` to the end; ``None`` if the
+    last sample is outside the band (never settled), ``t[0]`` if it never leaves it."""
+    e = np.abs(np.asarray(e, dtype=float))
+    outside = ~(e <= tol)  # NaN counts as outside
+    if outside[-1]:
+        return None
+    idx = np.flatnonzero(outside)
+    return float(t[0]) if idx.size == 0 else float(t[idx[-1] + 1])
+
+
+def integral_errors(t: np.ndarray, states: np.ndarray, dt: float) -> dict[str, float]:
+    """IAE = int sum|s_i| dt, ISE = int sum s_i^2 dt, ITAE = int t sum|s_i| dt over the rows.
+
+    ``states`` has shape (n, 3): x [m], y [m], theta [rad], summed as they stand (the usual
+    convention of this literature, units mixed).
+    """
+    a = np.abs(states).sum(axis=1)
+    return {
+        "iae": float(np.sum(a) * dt),
+        "ise": float(np.sum((states**2).sum(axis=1)) * dt),
+        "itae": float(np.sum(t * a) * dt),
+    }
+
+
+def total_variation_rate(u: np.ndarray, duration: float) -> float:
+    """Chattering: ``sum_k |u[k+1] - u[k]|`` divided by the run's duration (units of u per s)."""
+    if len(u) < 2 or duration <= 0:
+        return 0.0
+    return float(np.sum(np.abs(np.diff(u))) / duration)
+
+
+def reaching_time(t: np.ndarray, sigma: np.ndarray, tol: float) -> float | None:
+    """Earliest time after which ``|sigma| <= tol`` until the end of the sliding phase (where sigma
+    is defined, i.e. not NaN); ``None`` if sigma is outside the band at the end of that phase."""
+    defined = np.isfinite(sigma)
+    if not defined.any():
+        return None
+    last = np.flatnonzero(defined)[-1]
+    return settling_time(t[: last + 1], sigma[: last + 1], tol)
+
+
+def _none_if_nan(v: float) -> float | None:
+    return None if (v is None or not math.isfinite(v)) else float(v)
+
+
+def _last_true(mask: np.ndarray, k0: int) -> np.ndarray:
+    """Per column, the global row index (k0 + row) of the last True, or -1."""
+    n = mask.shape[0]
+    rev = np.argmax(mask[::-1], axis=0)
+    return np.where(mask.any(axis=0), k0 + n - 1 - rev, -1)
+
+
+def _sum0(v: np.ndarray) -> np.ndarray:
+    """Sum over the rows of (rows, batch); a batch of one sums its column as a 1-D array
+    (numpy's pairwise sum, the same numbers as a whole-signal ``np.sum``)."""
+    return v.sum(axis=0) if v.shape[1] != 1 else v[:, 0].sum(keepdims=True)
+
+
+def _dot0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per member, sum over the rows of a * b."""
+    return np.einsum("ij,ij->j", a, b) if a.shape[1] != 1 else _sum0(a * b)
+
+
+@dataclass(frozen=True)
+class Context:
+    """What every accumulator of one batch shares: ``batch`` members, the column ``names`` of
+    the rows (index in ``col``), the control interval ``dt`` [s], ``n_steps``, the tolerances,
+    the controller (its coordinates, switch time and bounds), the disturbance bounds (one
+    pair, or a list of pairs, one per member) and the plant's constants (``metric_constants``:
+    one dict, or a list of dicts, one per member; e.g. the traction the wheels carry)."""
+
+    batch: int
+    names: tuple[str, ...]
+    dt: float
+    n_steps: int
+    tolerance: float = 0.01
+    sigma_tolerance: float = 0.01
+    controller: object = None
+    d_bounds: object = None
+    constants: object = None
+
+    @property
+    def col(self) -> dict[str, int]:
+        return {n: i for i, n in enumerate(self.names)}
+
+    def bounds_of(self, b: int):
+        return self.d_bounds[b] if isinstance(self.d_bounds, list) else self.d_bounds
+
+    def constants_of(self, b: int) -> dict:
+        c = self.constants
+        return (c[b] if isinstance(c, list) else c) or {}
+
+
+class Accumulator:
+    """One metric (or a family computed together), streamed over blocks of rows.
+
+    Subclasses set :attr:`needs` (columns that must be present for the metric to apply) and
+    implement :meth:`update` and :meth:`result`. ``full`` in :meth:`update` says every member
+    is alive on every row of the block (no masking needed: the common, fast case).
+    """
+
+    needs: tuple[str, ...] = ()
+
+    @classmethod
+    def applies(cls, ctx: Context) -> bool:
+        return all(n in ctx.names for n in cls.needs)
+
+    def __init__(self, ctx: Context):
+        self.ctx = ctx
+        self.c = ctx.col
+
+    def update(self, k0: int, block: np.ndarray, alive: np.ndarray, full: bool, pose) -> None:
+        """Rows ``k0 .. k0 + len(block) - 1``; ``pose`` is the true ``(x, y, theta)`` of the block,
+        each (rows, batch)."""
+
+    def result(self, b: int, final: dict, failed: bool, n_rows: int, m: dict) -> dict:
+        """Member ``b``'s keys; ``final`` holds its final state, ``m`` the keys of the
+        accumulators before this one (e.g. the settling time for the fixed-time ratio)."""
+        return {}
