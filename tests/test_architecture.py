@@ -155,3 +155,31 @@ def test_no_new_module_over_500_lines_or_function_over_80():
     assert set(long) <= set(ALLOWED_FUNCTIONS), {f: n for f, n in long.items() if f not in ALLOWED_FUNCTIONS}
     fixed = (set(ALLOWED_MODULES) & set(modules)) - set(big), (set(ALLOWED_FUNCTIONS) & set(functions)) - set(long)
     assert fixed == (set(), set()), f"no longer over the limit, remove from the allow-lists: {fixed}"
+
+
+def _code_words(path: Path) -> set[str]:
+    """Names, attributes and string constants of a module's code (docstrings and comments left out)."""
+    tree = ast.parse(path.read_text())
+    docs = {id(n.body[0].value) for n in ast.walk(tree)
+            if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef)) and n.body and isinstance(n.body[0], ast.Expr)
+            and isinstance(n.body[0].value, ast.Constant)}
+    out = set()
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs:
+            out.add(n.value)
+        elif isinstance(n, ast.Name):
+            out.add(n.id)
+        elif isinstance(n, ast.Attribute):
+            out.add(n.attr)
+        elif isinstance(n, (ast.Import, ast.ImportFrom)):
+            out |= {a.name for a in n.names} | {getattr(n, "module", None) or ""}
+    return out
+
+
+def test_the_generic_modules_do_not_name_a_plant():
+    """The loop's helpers get a plant's concerns from its registry entry (ftctrl.plants.PlantEntry),
+    never by its name."""
+    for rel in ("ftctrl/limits.py", "ftctrl/progress.py", "ftctrl/runner.py", "ftctrl/sweep/runs.py",
+                "ftctrl/sweep/spec.py"):
+        words = [w for w in _code_words(ROOT / rel) if "mujoco" in w.lower()]
+        assert not words, (rel, words)
