@@ -270,8 +270,8 @@ def record_worst(suite: Suite, ctrl: dict, records: list[dict], od: outputs.Outp
     recording: task, index, seed, composite, file, and the re-run's final state and status (equal to
     the scored episode's: the same scenario, the same plant step)."""
     from .. import plants, runner
-    from ..cli import run_table
     from ..recording import Recorder, RobotShape
+    from ..tables import run_table
 
     ran, plans = {}, {}
     for task in suite.tasks:

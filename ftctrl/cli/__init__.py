@@ -17,6 +17,7 @@ import sys
 
 from .. import plugins
 from ..config import ConfigError
+from ..tables import run_table
 from . import gap, listing, plot, report, run, sweep
 from .common import (
     EXIT_BAD_INPUT,
@@ -33,7 +34,7 @@ from .common import (
     version,
 )
 from .listing import keys_text
-from .run import run_table, traction_notes
+from .run import traction_notes
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_OK", "EXIT_RUN_FAILED", "build_parser", "keys_text", "main",
            "run_table", "traction_notes", "version"]

@@ -8,8 +8,8 @@ from pathlib import Path
 from .. import limits, outputs, plants, scenario
 from ..config import ConfigError
 from ..resources import resolve_scenario
+from ..tables import run_table
 from .common import EXIT_OK, limits_of, print_notes, quiet_arg, rerun_arg, scenario_args
-from .run import run_table
 
 
 def add_parser(sub) -> None:
