@@ -71,17 +71,27 @@ def _task_data(suite: Suite, task: Task, ctrl: dict) -> tuple[dict, dict]:
     return scenario_mod.read_yaml(base), common
 
 
+def task_base(suite: Suite, task: Task, ctrl: dict) -> tuple[dict, dict]:
+    """The task's base scenario data (paths resolved) and the overrides every episode shares."""
+    base_data, common = _task_data(suite, task, ctrl)
+    return scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent), common
+
+
+def episode_scenario(suite: Suite, task: Task, base_data: dict, overrides: dict):
+    """The scenario of one episode: the task's base data with the episode's overrides applied."""
+    return scenario_mod.from_data(sweep_mod.apply_values(base_data, overrides, suite.source), f"{suite.source} ({task.name})")
+
+
 def plan_task(suite: Suite, task: Task, ctrl: dict, split: str, salt: bytes | None):
     """(episodes, the in-domain ones as (episode, overrides), out-of-domain reasons by index, v_max)."""
-    base_data, common = _task_data(suite, task, ctrl)
-    base_data = scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent)
+    base_data, common = task_base(suite, task, ctrl)
     eps = seeds_mod.episodes(suite, task, split, salt)
     runnable, outside = [], {}
     v_max = None
     for ep in eps:
         ov = {**common, **ep.overrides()}
         try:
-            scn = scenario_mod.from_data(sweep_mod.apply_values(base_data, ov, suite.source), f"{suite.source} ({task.name})")
+            scn = episode_scenario(suite, task, base_data, ov)
         except ConfigError as err:
             if str(err.key).startswith("initial.theta"):
                 outside[ep.index] = f"outside the controller's domain: {err.expected.lstrip('!')}"

@@ -72,13 +72,20 @@ def seed_of(suite: Suite, task: Task, split: str, index: int, salt: bytes | None
     """The integer that seeds episode ``index`` of ``task`` (module docstring)."""
     v = suite.spec.version
     if split == "dev":
-        digest = hashlib.sha256(f"{v}|{task.name}|dev|{suite.spec.dev_seeds[index]}".encode()).digest()
-    elif split == "test":
+        return public_seed(suite, task, suite.spec.dev_seeds[index])
+    if split == "test":
         if salt is None:
             raise ValueError("a test seed needs the salt")
         digest = hmac.new(salt, f"{v}|{task.name}|{index}".encode(), hashlib.sha256).digest()
     else:
         raise ValueError(f"unknown split {split!r}")
+    return int.from_bytes(digest[:8], "big")
+
+
+def public_seed(suite: Suite, task: Task, seed: int) -> int:
+    """The integer a public seed (a ``dev_seeds`` entry, or any seed ``ftctrl.gym`` is reset
+    with) draws ``task``'s episode from: ``sha256("<version>|<T>|dev|<seed>")[:8]``."""
+    digest = hashlib.sha256(f"{suite.spec.version}|{task.name}|dev|{seed}".encode()).digest()
     return int.from_bytes(digest[:8], "big")
 
 
@@ -88,7 +95,13 @@ def n_episodes(suite: Suite, split: str) -> int:
 
 def episode(suite: Suite, task: Task, split: str, index: int, salt: bytes | None = None) -> Episode:
     """Draw episode ``index`` of ``task`` (module docstring: the order of the draws)."""
-    rng = np.random.default_rng(seed_of(suite, task, split, index, salt))
+    return episode_of_seed(task, seed_of(suite, task, split, index, salt), split, index)
+
+
+def episode_of_seed(task: Task, seed: int, split: str = "", index: int = -1) -> Episode:
+    """The episode an integer ``seed`` draws for ``task`` (module docstring: the order of the
+    draws); :func:`episode` with the seed of ``(split, index)``, ``ftctrl.gym`` with any seed."""
+    rng = np.random.default_rng(seed)
     r = float(rng.uniform(*task.start.radius))
     phi = float(rng.uniform(-math.pi, math.pi))
     theta = float(rng.uniform(*task.start.heading))
