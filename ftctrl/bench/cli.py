@@ -14,7 +14,8 @@ def add_parser(sub, positive_int, quiet_arg) -> None:
     bp = sub.add_parser("bench", help="the scored suite: run a controller on it, compare, board, verify")
     bsub = bp.add_subparsers(dest="bench_command", required=True)
     sp = bsub.add_parser("run", help="run CONTROLLER[/PRESET] on every task of a suite, scored")
-    sp.add_argument("controller", help="a registered controller, optionally /PRESET (default: its default preset)")
+    sp.add_argument("controller", nargs="?", help="a registered controller, optionally /PRESET (default: its default preset)")
+    sp.add_argument("--policy", help="MODULE:CALLABLE or FILE.py:CALLABLE, an observation -> action policy (ftctrl.gym)")
     sp.add_argument("--suite", default="default", help="a bundled suite name or a suite YAML file (default: default)")
     sp.add_argument("--split", choices=["dev", "test"], default="dev", help="dev (public seeds) or test (held out)")
     sp.add_argument("--salt-file", help="the held-out salt (--split test); checked against the suite's commitment")
@@ -48,8 +49,13 @@ def cmd_run(args) -> int:
     salt = seeds.read_salt(args.salt_file, s) if args.split == "test" else None
     if args.split == "dev" and args.salt_file:
         raise ConfigError("--salt-file", "!is only for --split test", source="command line")
-    doc = run.run(s, args.controller, args.split, salt, args.out, args.workers, args.executor, args.scheduler,
-                  tuple(args.plugin_specs), args.overwrite, args.quiet)
+    if (args.controller is None) == (args.policy is None):
+        raise ConfigError("CONTROLLER", "!give a controller or --policy MODULE:CALLABLE (one of them)", source="command line")
+    if args.policy:
+        doc = run.run_policy(s, args.policy, args.split, salt, args.out, args.overwrite)
+    else:
+        doc = run.run(s, args.controller, args.split, salt, args.out, args.workers, args.executor, args.scheduler,
+                      tuple(args.plugin_specs), args.overwrite, args.quiet)
     c = doc["controller"]
     out = Path(args.out or f"results/bench-{c['name']}-{c['preset']}-{args.split}")
     print(task_table(doc))

@@ -91,8 +91,11 @@ class EpisodeBuilder:
         dev = self.suite.spec.dev_seeds
         split, idx = ("dev", dev.index(seed)) if seed in dev else ("", -1)
         ep = seeds_mod.episode_of_seed(self.task, seeds_mod.public_seed(self.suite, self.task, seed), split, idx)
-        scn = bench_run.episode_scenario(self.suite, self.task, self.base, {**self.common, **ep.overrides()})
-        return ep, scn
+        return ep, self.scenario(ep)
+
+    def scenario(self, ep):
+        """The scenario of episode ``ep`` (:func:`ftctrl.bench.run.episode_scenario`)."""
+        return bench_run.episode_scenario(self.suite, self.task, self.base, {**self.common, **ep.overrides()})
 
     def robot(self, scn) -> dict:
         """The scenario's robot (wheel radius, track, wheel speed limit), compiled once per robot."""
@@ -164,10 +167,15 @@ class StabilizeEnv(gym.Env):
     # --- episodes ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        if seed is None:
-            seed = int(self.np_random.integers(0, 2**31 - 1))  # the next episode of the env's generator
-        self.seed_used = int(seed)
-        self.ep, self.scn = self.episodes.episode(self.seed_used)
+        given = (options or {}).get("episode")  # a seeds.Episode (ftctrl bench run --policy: either split)
+        if given is not None:
+            self.seed_used = None
+            self.ep, self.scn = given, self.episodes.scenario(given)
+        else:
+            if seed is None:
+                seed = int(self.np_random.integers(0, 2**31 - 1))  # the next episode of the env's generator
+            self.seed_used = int(seed)
+            self.ep, self.scn = self.episodes.episode(self.seed_used)
         self.v_max = self.episodes.v_max(self.scn)
         self._plant = plants.get(self.task.plant).build(self.scn, "unicycle")
         self._feed = state_map(self._plant.state_coordinates, "unicycle")
