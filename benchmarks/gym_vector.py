@@ -3,7 +3,7 @@ driven directly, in the same run.
 
 A script, not a test (pytest never collects it). Run from the repository root:
 
-    .venv/bin/python benchmarks/gym_vector.py            # 3 repeats per row
+    .venv/bin/python benchmarks/gym_vector.py            # 5 repeats per row
     .venv/bin/python benchmarks/gym_vector.py --quick    # 1 repeat, fewer steps
 
 For each batch size N both sides step the same ``robot_clean`` episodes (public seeds 11 ..
@@ -14,7 +14,8 @@ For each batch size N both sides step the same ``robot_clean`` episodes (public 
 - ``vector env``: ``StabilizeVectorEnv.step`` (the plant's step plus the observation, the reward,
   the terminations and the info arrays).
 
-Rates are env steps per second (members x steps / median wall time); the ratio is vector env /
+Rates are env steps per second (members x steps / the best of the repeats: the least disturbed
+by other load on a shared machine); the ratio is vector env /
 direct (the issue's target: at least 0.7). Writes ``benchmarks/results/gym_vector.json``.
 """
 
@@ -25,7 +26,6 @@ import gc
 import json
 import os
 import platform
-import statistics
 import sys
 import time
 from datetime import datetime, timezone
@@ -75,7 +75,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
-    reps = 1 if args.quick else 3
+    reps = 1 if args.quick else 5
     steps = 300 if args.quick else 1000
     rows = []
     for n in (16, 64, 256):
@@ -86,8 +86,9 @@ def main(argv=None) -> int:
         for _ in range(reps):  # interleaved, so that load on the machine hits both sides alike
             t_d.append(direct(env, seeds, steps))
             t_v.append(vector(env, seeds, steps))
-        md, mv = statistics.median(t_d), statistics.median(t_v)
-        rows.append({"num_envs": n, "steps": steps, "direct_s": md, "vector_s": mv, "direct_steps_per_s": n * steps / md,
+        md, mv = min(t_d), min(t_v)
+        rows.append({"num_envs": n, "steps": steps, "direct_best_s": md, "vector_best_s": mv,
+                     "direct_steps_per_s": n * steps / md,
                      "vector_steps_per_s": n * steps / mv, "ratio": md / mv, "direct_all_s": t_d, "vector_all_s": t_v})
         env.close()
     print(f"{'N':>5} {'steps':>6} {'direct [steps/s]':>17} {'vector env [steps/s]':>21} {'ratio':>6}")
