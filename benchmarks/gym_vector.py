@@ -76,7 +76,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
     reps = 1 if args.quick else 5
-    steps = 300 if args.quick else 1000
+    steps = 200 if args.quick else 500
     rows = []
     for n in (16, 64, 256):
         env = StabilizeVectorEnv(num_envs=n, task="robot_clean", nthread=1)

@@ -177,25 +177,43 @@ def test_the_mujoco_env_equals_the_single_run_exactly_and_the_batched_bench_with
         for k in ("x", "y", "theta"):
             assert rec["final"][k] == pytest.approx(finals[i][k], rel=1e-7, abs=1e-9)
         for k in ("settling_time", "final_window_error", "energy_body", "tv_body", "composite"):
-            assert rec[k] == pytest.approx(recs[i][k], rel=1e-6, abs=1e-9), k
+            assert (rec[k] is None) == (recs[i][k] is None), k
+            assert rec[k] is None or rec[k] == pytest.approx(recs[i][k], rel=1e-6, abs=1e-9), k
 
 
 # --- Gymnasium's checker ------------------------------------------------------------------------
 
 
+CHECK = """
+import sys, warnings, gymnasium, ftctrl.gym
+from gymnasium.utils.env_checker import check_env
+try:
+    import mujoco
+    mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
+except Exception:
+    ftctrl.gym.StabilizeEnv.metadata = {"render_modes": [], "render_fps": 30}  # no GL here: the render check is skipped
+env = gymnasium.make("ftctrl/Stabilize-v0", task=sys.argv[1], suite=sys.argv[2]).unwrapped
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    check_env(env)
+print("CHECKED", ftctrl.gym.StabilizeEnv.metadata["render_modes"])
+for w in caught:
+    print("WARNING", str(w.message).replace(chr(10), " "))
+"""
+
+
 @pytest.mark.parametrize("which", ["ideal", "robot"])
 def test_check_env_passes(which, ideal_suite, robot_suite):
-    from gymnasium.utils.env_checker import check_env
-
-    env = StabilizeEnv("disturbed", ideal_suite) if which == "ideal" else StabilizeEnv("robot_short", robot_suite)
-    import warnings
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env)
+    # in a fresh interpreter with MUJOCO_GL=egl, so that check_env's render check can make a frame
+    task, suite = ("disturbed", ideal_suite) if which == "ideal" else ("robot_short", robot_suite)
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    out = subprocess.run([sys.executable, "-c", CHECK, task, suite], capture_output=True, text=True, timeout=300, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = out.stdout.splitlines()
+    assert any(x.startswith("CHECKED") for x in lines)
     # the only warning allowed: Gymnasium's advice of a [-1, 1] action box (ours is in m/s, rad/s)
-    assert all("symmetric and normalized" in str(w.message) or "normalised" in str(w.message) for w in caught), \
-        [str(w.message) for w in caught]
+    warned = [x for x in lines if x.startswith("WARNING")]
+    assert all("symmetric and normalized" in x for x in warned), warned
 
 
 def test_reward_and_info_are_the_documented_terms(ideal_suite):

@@ -8,8 +8,9 @@ feedback, noise, odometry). The plant is built in unicycle coordinates, as for a
 controller (``aicardi1995``, ``posq``), so the action is what such a controller returns.
 
 - **observation** ``(x, y, theta)`` float64: the pose the controller is fed [m, m, rad] in the
-  world frame, goal at the origin (MuJoCo tasks: ground truth or wheel odometry, plus noise, as the
-  task says; theta as the plant returns it: unwrapped on the ideal plant, in (-pi, pi] on MuJoCo).
+  world frame, goal at the origin, in a box of +-failure.state_limit (MuJoCo tasks: ground truth
+  or wheel odometry, plus noise, as the task says; theta as the plant returns it: unwrapped on the
+  ideal plant, in (-pi, pi] on MuJoCo).
 - **action** ``(v, omega)``: the body speeds [m/s, rad/s], held for one control step
   (``control_dt``), passed to the plant exactly as a unicycle controller's output is (on MuJoCo:
   the inverse map to wheel speed commands, saturation, the velocity servos; on the ideal plant:
@@ -154,7 +155,8 @@ class StabilizeEnv(gym.Env):
         _, scn = self.episodes.episode(self.episodes.suite.spec.dev_seeds[0])
         v, w = self.episodes.action_bounds(scn)
         self.action_space = spaces.Box(np.array([-v, -w]), np.array([v, w]), dtype=np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float64)
+        lim = scn.failure.state_limit  # the plant fails beyond it (a finite box: Gymnasium's checker asks for one)
+        self.observation_space = spaces.Box(-lim, lim, shape=(3,), dtype=np.float64)
         self.n_steps = scn.n_steps
         self.margin = self.task.start.radius[1]
         self.inputs = PolicyInputs()

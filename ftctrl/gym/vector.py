@@ -52,10 +52,11 @@ class StabilizeVectorEnv(VectorEnv):
         _, scn = b.episode(b.suite.spec.dev_seeds[0])
         v, w = b.action_bounds(scn)
         self.single_action_space = spaces.Box(np.array([-v, -w]), np.array([v, w]), dtype=np.float64)
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float64)
+        lim = scn.failure.state_limit
+        self.single_observation_space = spaces.Box(-lim, lim, shape=(3,), dtype=np.float64)
         self.action_space = spaces.Box(np.tile([-v, -w], (self.num_envs, 1)), np.tile([v, w], (self.num_envs, 1)),
                                        dtype=np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.num_envs, 3), dtype=np.float64)
+        self.observation_space = spaces.Box(-lim, lim, shape=(self.num_envs, 3), dtype=np.float64)
         self.n_steps = scn.n_steps
         self.margin = self.task.start.radius[1]
         self.plant = None
