@@ -3,8 +3,8 @@ driven directly, in the same run.
 
 A script, not a test (pytest never collects it). Run from the repository root:
 
-    .venv/bin/python benchmarks/gym_vector.py            # 5 repeats per row
-    .venv/bin/python benchmarks/gym_vector.py --quick    # 1 repeat, fewer steps
+    .venv/bin/python benchmarks/gym_vector.py            # 20 chunks of 50 steps per side and row
+    .venv/bin/python benchmarks/gym_vector.py --quick    # 4 chunks
 
 For each batch size N both sides step the same ``robot_clean`` episodes (public seeds 11 ..
 11 + N - 1) for the same number of control steps with the same actions (a fixed arc, (v, omega) =
@@ -14,8 +14,11 @@ For each batch size N both sides step the same ``robot_clean`` episodes (public 
 - ``vector env``: ``StabilizeVectorEnv.step`` (the plant's step plus the observation, the reward,
   the terminations and the info arrays).
 
-Rates are env steps per second (members x steps / the best of the repeats: the least disturbed
-by other load on a shared machine); the ratio is vector env /
+The two sides alternate in chunks of 50 steps (20 chunks each). Each chunk is timed in CPU time of
+this process (``time.process_time``: with one C thread, MuJoCo steps in the calling thread), not
+wall time: on the shared 2-core machine (load average 8-9 while this was written) wall time mostly
+measured the other jobs. Rates are env steps per CPU second (members x 50 / the fastest chunk; the
+ratio of the median chunks is recorded too); the ratio is vector env /
 direct (the issue's target: at least 0.7). Writes ``benchmarks/results/gym_vector.json``.
 """
 
@@ -26,6 +29,7 @@ import gc
 import json
 import os
 import platform
+import statistics
 import sys
 import time
 from datetime import datetime, timezone
@@ -42,7 +46,8 @@ OUT = ROOT / "benchmarks" / "results" / "gym_vector.json"
 ACTION = (0.2, 0.3)
 
 
-def direct(env: StabilizeVectorEnv, seeds: list[int], steps: int) -> float:
+def direct_plant(env: StabilizeVectorEnv, seeds: list[int]):
+    """The batched plant of the same episodes, built as the vector env builds it (one C thread)."""
     b = env.episodes
     eps, members = zip(*(b.episode(s) for s in seeds))
     initials = [(e.x, e.y, e.theta) for e in eps]
@@ -50,46 +55,53 @@ def direct(env: StabilizeVectorEnv, seeds: list[int], steps: int) -> float:
     (plant,) = plants.get("mujoco").build_batch(members[0], initials, dists, members=list(members), coordinates="unicycle",
                                                  nthread=1, split=False)
     plant.reset()
-    n = len(seeds)
+    return plant
+
+
+def time_direct(plant, k0: int, steps: int) -> float:
+    n = plant.batch
     alive = np.ones(n, dtype=bool)
     v, w = np.full(n, ACTION[0]), np.full(n, ACTION[1])
-    gc.collect()
-    t0 = time.perf_counter()
-    for k in range(steps):
+    t0 = time.process_time()
+    for k in range(k0, k0 + steps):
         _, failed = plant.step(k, v, w, alive)
         alive &= ~failed
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
-def vector(env: StabilizeVectorEnv, seeds: list[int], steps: int) -> float:
-    env.reset(seed=seeds)
+def time_vector(env: StabilizeVectorEnv, steps: int) -> float:
     a = np.tile(ACTION, (env.num_envs, 1))
-    gc.collect()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(steps):
         env.step(a)
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
-    reps = 1 if args.quick else 5
-    steps = 200 if args.quick else 500
+    reps = 4 if args.quick else 20
+    steps = 50  # per chunk: the two sides alternate chunk by chunk, so that load on the machine hits both alike
     rows = []
     for n in (16, 64, 256):
         env = StabilizeVectorEnv(num_envs=n, task="robot_clean", nthread=1)
         seeds = list(range(11, 11 + n))
-        vector(env, seeds, 50), direct(env, seeds, 50)  # warm-up
+        env.reset(seed=seeds)
+        plant = direct_plant(env, seeds)
+        time_vector(env, 10), time_direct(plant, 0, 10)  # warm-up
+        k = 10
         t_d, t_v = [], []
-        for _ in range(reps):  # interleaved, so that load on the machine hits both sides alike
-            t_d.append(direct(env, seeds, steps))
-            t_v.append(vector(env, seeds, steps))
+        for _ in range(reps):
+            gc.collect()
+            t_d.append(time_direct(plant, k, steps))
+            t_v.append(time_vector(env, steps))
+            k += steps
         md, mv = min(t_d), min(t_v)
-        rows.append({"num_envs": n, "steps": steps, "direct_best_s": md, "vector_best_s": mv,
-                     "direct_steps_per_s": n * steps / md,
-                     "vector_steps_per_s": n * steps / mv, "ratio": md / mv, "direct_all_s": t_d, "vector_all_s": t_v})
+        rows.append({"num_envs": n, "steps": steps, "chunks": reps, "direct_best_s": md, "vector_best_s": mv,
+                     "direct_steps_per_s": n * steps / md, "vector_steps_per_s": n * steps / mv, "ratio": md / mv,
+                     "ratio_of_medians": statistics.median(t_d) / statistics.median(t_v),
+                     "direct_all_s": t_d, "vector_all_s": t_v})
         env.close()
     print(f"{'N':>5} {'steps':>6} {'direct [steps/s]':>17} {'vector env [steps/s]':>21} {'ratio':>6}")
     for r in rows:
@@ -98,7 +110,7 @@ def main(argv=None) -> int:
     doc = {"benchmark": "gym_vector", "command": " ".join([Path(sys.executable).name, *sys.argv]),
            "timestamp": datetime.now(timezone.utc).isoformat(timespec="seconds"), "cpu_count": os.cpu_count(),
            "python": platform.python_version(), "mujoco": mujoco.__version__, "numpy": np.__version__,
-           "task": "robot_clean", "action": list(ACTION), "nthread": 1, "repeats": reps, "rows": rows,
+           "task": "robot_clean", "action": list(ACTION), "nthread": 1, "chunks": reps, "chunk_steps": steps, "rows": rows,
            "min_ratio": min(r["ratio"] for r in rows)}
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(doc, indent=1) + "\n")

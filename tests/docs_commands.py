@@ -161,6 +161,11 @@ def _write_plugin_package(cwd: Path) -> None:
     (cwd / "src" / "my_pkg" / "my_controller.py").write_text(example_files()["my_controller.py"])
 
 
+def _copy_examples(cwd: Path) -> None:
+    """A copy of examples/ (docs/gym.md's scripted policy)."""
+    shutil.copytree(ROOT / "examples", cwd / "examples")
+
+
 def _copy_checkout(cwd: Path) -> None:
     """A fresh clone: the files git tracks (and untracked, not ignored ones) of this checkout."""
     try:
@@ -185,6 +190,7 @@ SETUPS: dict[str, Callable[[Path], None]] = {
     "plugin": _write_plugin_example,
     "package": _write_plugin_package,
     "clone": _copy_checkout,
+    "examples": _copy_examples,
 }
 
 
@@ -218,7 +224,13 @@ _BM = "ftctrl bench run --plugin my_controller.py proportional --suite smoke --o
 _BB = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench-base"
 _BA = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench-aicardi"
 _BN = "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-anftsmc"
+_GP = "ftctrl bench run --policy examples/gym_policy.py:policy --suite smoke --out results/bench-policy"
 REGISTRY: dict[str, Doc] = {
+    # docs/gym.md
+    _GP: Doc("fast", 0, needs=("examples",), output=("aggregate (non-stress tasks)",),
+             files=("results/bench-policy/bench.json",)),
+    "ftctrl bench verify results/bench-policy": Doc("fast", 0, needs=("examples",), after=(_GP,),
+                                                    output=("bit for bit identical",)),
     # README: the scored suite
     _BM: Doc("fast", 0, needs=("plugin",), files=("results/bench-mine/bench.json",)),
     _BB: Doc("fast", 0, files=("results/bench-base/bench.json",)),

@@ -181,6 +181,29 @@ def test_the_mujoco_env_equals_the_single_run_exactly_and_the_batched_bench_with
             assert rec[k] is None or rec[k] == pytest.approx(recs[i][k], rel=1e-6, abs=1e-9), k
 
 
+def test_the_vector_env_with_a_controller_equals_the_batched_bench_exactly(robot_suite, tmp_path):
+    # the vector env steps the batched plant ftctrl bench runs MuJoCo tasks on: a built-in
+    # controller driven through it (its batched law) ends every episode in the bench's final
+    # state, with ==, whatever the grouping (the bench splits its episodes over the CPUs)
+    s, recs, finals = _bench(robot_suite, "aicardi1995/robot", tmp_path, "robot_short")
+    n = len(s.spec.dev_seeds)
+    envs = gymnasium.make_vec("ftctrl/Stabilize-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                              task="robot_short", suite=robot_suite)
+    obs, _ = envs.reset(seed=list(s.spec.dev_seeds))
+    pol = ControllerPolicy(envs, "aicardi1995/robot")
+    pol.reset()
+    steps = 0
+    while True:
+        obs, r, te, tr, info = envs.step(pol(obs))
+        steps += 1
+        if (te | tr).all():
+            break
+    assert steps == envs.n_steps and tr.all()
+    for i in range(n):
+        assert envs.plant.true_final(i) == {k: finals[i][k] for k in ("x", "y", "theta")}
+        assert recs[i]["status"] == "ok"
+
+
 # --- Gymnasium's checker ------------------------------------------------------------------------
 
 
@@ -372,3 +395,18 @@ def test_rerun_record_saves_each_episode_and_never_replaces_a_file(ideal_suite, 
     with pytest.raises(FileExistsError):
         rollout(env, pol, seed=1)
     assert path.read_bytes() == before
+
+
+def vector_table(doc: dict) -> str:
+    """docs/gym.md's throughput table, from benchmarks/results/gym_vector.json."""
+    lines = ["| N | direct [env steps/s] | vector env [env steps/s] | ratio |", "|---|---|---|---|"]
+    lines += [f"| {r['num_envs']} | {r['direct_steps_per_s']:,.0f} | {r['vector_steps_per_s']:,.0f} | {r['ratio']:.2f} |"
+              for r in doc["rows"]]
+    return "\n".join(lines)
+
+
+def test_the_committed_vector_throughput_matches_its_results_file():
+    doc = json.loads((ROOT / "benchmarks" / "results" / "gym_vector.json").read_text())
+    text = (ROOT / "docs" / "gym.md").read_text()
+    assert vector_table(doc) in text
+    assert f"lowest ratio {doc['min_ratio']:.2f}" in text

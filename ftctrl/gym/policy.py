@@ -74,17 +74,26 @@ class ControllerPolicy:
 
         e = self.env
         b = e.episodes
+        ep = e.ep if hasattr(e, "ep") else e.eps[0]  # a vector env: its members share the task's controller
         scn = bench_run.episode_scenario(b.suite, b.task, b.base, {**b.common, "controller": dict(self.spec),
-                                                                   **e.ep.overrides()})
+                                                                   **ep.overrides()})
         self.controller = scn.controller.build()
         self.memory = self.controller.initial_memory()
         self.dt = scn.control_dt
         self.k = 0
 
     def __call__(self, obs):
-        z = (float(obs[0]), float(obs[1]), float(obs[2]))
-        u0, u1, self.memory, _ = self.controller.step(self.k * self.dt, z, self.memory, self.dt)
+        obs = np.asarray(obs, dtype=np.float64)
+        t = self.k * self.dt
         self.k += 1
+        if obs.ndim == 2:  # a vector env's (N, 3) observations: the batched law, as the bench's batched loop runs it
+            if self.k == 1:
+                self.memory = tuple(np.full(obs.shape[0], m, dtype=float) for m in self.memory)
+            u0, u1, self.memory, _ = self.controller.step_batch(t, (obs[:, 0], obs[:, 1], obs[:, 2]), self.memory, self.dt)
+            n = obs.shape[0]
+            return np.stack([np.broadcast_to(u0, (n,)), np.broadcast_to(u1, (n,))], axis=1).astype(np.float64)
+        z = (float(obs[0]), float(obs[1]), float(obs[2]))
+        u0, u1, self.memory, _ = self.controller.step(t, z, self.memory, self.dt)
         return np.array([u0, u1], dtype=np.float64)
 
 

@@ -28,10 +28,10 @@ from .env import EpisodeBuilder
 
 def tolerance_array(x: np.ndarray, upper: float, margin: float, value_at_margin: float = 0.1) -> np.ndarray:
     """:func:`ftctrl.bench.scores.tolerance` with bounds [0, upper] on an array (0 where not finite)."""
-    scale = math.sqrt(-2.0 * math.log(value_at_margin))
-    d = np.maximum(x - upper, 0.0) / margin
-    out = np.exp(-0.5 * (d * scale) ** 2)
-    return np.where(np.isfinite(x), out, 0.0)
+    c = -math.log(value_at_margin) / (margin * margin)  # exp(-0.5 (d scale)^2) with d = (x - upper) / margin
+    d = np.maximum(x - upper, 0.0)
+    out = np.exp(-c * d * d)
+    return out if np.isfinite(x).all() else np.where(np.isfinite(x), out, 0.0)
 
 
 class StabilizeVectorEnv(VectorEnv):
@@ -82,6 +82,7 @@ class StabilizeVectorEnv(VectorEnv):
         self._feed = state_map(self.plant.state_coordinates, "unicycle")
         z = self.plant.reset()
         self._z = np.stack(self._feed(z) if self._feed else z, axis=1)
+        self._ones = np.ones(self.num_envs, dtype=bool)
         self.seeds, self.eps = seeds, eps
         self._alive = np.ones(self.num_envs, dtype=bool)
         self.failures: list[Failure | None] = [None] * self.num_envs
@@ -97,21 +98,26 @@ class StabilizeVectorEnv(VectorEnv):
         z, failed_now = self.plant.step(k, a[:, 0].copy(), a[:, 1].copy(), alive)
         if self._feed is not None:
             z = self._feed(z)
-        z = np.stack(z, axis=1)
         if failed_now.any():
             for i in np.flatnonzero(failed_now):
                 reason, state = self.plant.failure_state(i)
                 self.failures[i] = Failure(reason, (k + 1) * self.dt, state)
             alive = self._alive = alive & ~failed_now
-        self._z = np.where(alive[:, None], z, self._z)  # a parked member keeps its last observation
+            for j in range(3):  # a parked member keeps its last observation
+                self._z[:, j] = np.where(alive, z[j], self._z[:, j])
+        else:
+            for j in range(3):
+                self._z[:, j] = z[j]
         self._k = k + 1
-        x, y, th = self.plant.metric_values()  # the true pose after the step
-        e = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(np.angle(np.exp(1j * th))))
-        reward = np.where(alive, tolerance_array(e, self.task.tolerance, self.margin), 0.0)
+        x, y, th = self.plant.metric_values()  # the true pose after the step (theta from atan2: in (-pi, pi])
+        e = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(th))
+        reward = tolerance_array(e, self.task.tolerance, self.margin)
+        if not alive.all():
+            reward = np.where(alive, reward, 0.0)
         terminated = ~alive
-        truncated = np.full(self.num_envs, self._k >= self.n_steps) & alive
-        ones = np.ones(self.num_envs, dtype=bool)
-        info = {"error": e, "_error": ones, "within_tolerance": e <= self.task.tolerance, "_within_tolerance": ones}
+        truncated = alive if self._k >= self.n_steps else np.zeros(self.num_envs, dtype=bool)
+        info = {"error": e, "_error": self._ones, "within_tolerance": e <= self.task.tolerance,
+                "_within_tolerance": self._ones}
         return self._z.copy(), reward, terminated, truncated, info
 
     def close_extras(self, **kwargs):
