@@ -92,7 +92,7 @@ def test_entries_are_complete():
             assert d.exit in (0, 1), cmd
             assert d.exit == 0 or d.why, f"{cmd}: a failed run is documented with its reason"
             assert all(a in REGISTRY and REGISTRY[a].tier != "not run" for a in d.after), cmd
-            assert set(d.needs) <= {"inputs", "plugin", "package", "clone"}, cmd
+            assert set(d.needs) <= {"inputs", "plugin", "package", "clone", "examples"}, cmd
 
 
 def test_a_failed_run_is_said_next_to_its_command():
