@@ -334,6 +334,14 @@ def test_verify_refuses_a_policy_file_that_changed(ideal_suite, tmp_path, capsys
     assert "has changed since the result was run" in capsys.readouterr().err
 
 
+def test_bench_run_needs_a_controller_or_a_policy_not_both(ideal_suite, tmp_path, capsys):
+    for argv in ([], ["aicardi1995", "--policy", f"{POLICY}:policy"]):
+        assert cli.main(["bench", "run", *argv, "--suite", ideal_suite, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert "give a controller or --policy" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize("spec,msg", [("nocolon", "MODULE:CALLABLE"), ("missing.py:policy", "no such file"),
                                       ("json:nothing", "has no 'nothing'"), ("json:__doc__", "not callable")])
 def test_a_bad_policy_spec_is_one_line_exit_2(spec, msg, ideal_suite, tmp_path, capsys):
