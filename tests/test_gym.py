@@ -418,3 +418,19 @@ def test_the_committed_vector_throughput_matches_its_results_file():
     text = (ROOT / "docs" / "gym.md").read_text()
     assert vector_table(doc) in text
     assert f"lowest ratio {doc['min_ratio']:.2f}" in text
+
+
+@pytest.mark.parametrize("task", [t.name for t in suite_mod.load("default").tasks])
+def test_every_task_of_the_default_suite_makes_a_finite_deterministic_episode(task):
+    env = gymnasium.make("ftctrl/Stabilize-v0", task=task)
+    seqs = []
+    for _ in range(2):
+        obs, first = env.reset(seed=11)
+        seq = [obs]
+        for _ in range(30):
+            obs, r, te, tr, info = env.step(np.array([0.05, 0.2]))
+            assert np.all(np.isfinite(obs)) and 0.0 <= r <= 1.0 and not tr
+            seq.append(obs)
+        seqs.append(np.concatenate(seq).tobytes())
+    assert seqs[0] == seqs[1]
+    assert first["seed"] == 11 and first["episode_index"] == 0  # seed 11: the suite's dev episode 0
