@@ -229,6 +229,8 @@ REGISTRY: dict[str, Doc] = {
     # docs/gym.md
     _GP: Doc("fast", 0, needs=("examples",), output=("aggregate (non-stress tasks)",),
              files=("results/bench-policy/bench.json",)),
+    "python benchmarks/gym_vector.py": _bench(),
+    "python benchmarks/gym_ppo.py --timesteps 20000": _bench("needs stable-baselines3 and torch, minutes of training"),
     "ftctrl bench verify results/bench-policy": Doc("fast", 0, needs=("examples",), after=(_GP,),
                                                     output=("bit for bit identical",)),
     # README: the scored suite

@@ -434,3 +434,15 @@ def test_every_task_of_the_default_suite_makes_a_finite_deterministic_episode(ta
         seqs.append(np.concatenate(seq).tobytes())
     assert seqs[0] == seqs[1]
     assert first["seed"] == 11 and first["episode_index"] == 0  # seed 11: the suite's dev episode 0
+
+
+def test_the_committed_ppo_numbers_match_their_results_file():
+    import statistics
+
+    doc = json.loads((ROOT / "benchmarks" / "results" / "gym_ppo.json").read_text())
+    text = " ".join((ROOT / "docs" / "gym.md").read_text().split())
+    med = statistics.median(e["final_window_error"] for e in doc["episodes_detail"])
+    assert f"{doc['timesteps']} decisions ({doc['control_steps']} control steps" in text
+    assert f"{doc['train_s']:.0f} s of training" in text
+    assert f"{doc['successes']} of {doc['episodes']} episodes settled, with mean composite {doc['composite_mean']:.3f}" in text
+    assert f"median final-window error of {med:.2f} m" in text
