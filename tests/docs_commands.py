@@ -161,10 +161,16 @@ def _write_plugin_package(cwd: Path) -> None:
     (cwd / "src" / "my_pkg" / "my_controller.py").write_text(example_files()["my_controller.py"])
 
 
+def _copy_examples(cwd: Path) -> None:
+    """A copy of examples/ (docs/gym.md's scripted policy)."""
+    shutil.copytree(ROOT / "examples", cwd / "examples")
+
+
 SETUPS: dict[str, Callable[[Path], None]] = {
     "inputs": _copy_repo_inputs,
     "plugin": _write_plugin_example,
     "package": _write_plugin_package,
+    "examples": _copy_examples,
 }
 
 
@@ -198,7 +204,15 @@ _BM = "ftctrl bench run --plugin my_controller.py proportional --suite smoke --o
 _BB = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench-base"
 _BA = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench-aicardi"
 _BN = "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-anftsmc"
+_GP = "ftctrl bench run --policy examples/gym_policy.py:policy --suite smoke --out results/bench-policy"
 REGISTRY: dict[str, Doc] = {
+    # docs/gym.md
+    _GP: Doc("fast", 0, needs=("examples",), output=("aggregate (non-stress tasks)",),
+             files=("results/bench-policy/bench.json",)),
+    "python benchmarks/gym_vector.py": _bench(),
+    "python benchmarks/gym_ppo.py --timesteps 20000": _bench("needs stable-baselines3 and torch, minutes of training"),
+    "ftctrl bench verify results/bench-policy": Doc("fast", 0, needs=("examples",), after=(_GP,),
+                                                    output=("bit for bit identical",)),
     # README: the scored suite
     _BM: Doc("fast", 0, needs=("plugin",), files=("results/bench-mine/bench.json",)),
     _BB: Doc("fast", 0, files=("results/bench-base/bench.json",)),

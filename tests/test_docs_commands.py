@@ -92,7 +92,7 @@ def test_entries_are_complete():
             assert d.exit in (0, 1), cmd
             assert d.exit == 0 or d.why, f"{cmd}: a failed run is documented with its reason"
             assert all(a in REGISTRY and REGISTRY[a].tier != "not run" for a in d.after), cmd
-            assert set(d.needs) <= {"inputs", "plugin", "package"}, cmd
+            assert set(d.needs) <= {"inputs", "plugin", "package", "examples"}, cmd
     assert [c for c, d in REGISTRY.items() if d.tier == "ci"] == [
         'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/ftctrl run paper_case1_anftsmc']
 

@@ -76,18 +76,28 @@ def _task_data(suite: Suite, task: Task, ctrl: dict) -> tuple[dict, dict]:
     return scenario_mod.read_yaml(base), common
 
 
+def task_base(suite: Suite, task: Task, ctrl: dict) -> tuple[dict, dict]:
+    """The task's base scenario data (paths resolved) and the overrides every episode shares."""
+    base_data, common = _task_data(suite, task, ctrl)
+    return scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent), common
+
+
+def episode_scenario(suite: Suite, task: Task, base_data: dict, overrides: dict):
+    """The scenario of one episode: the task's base data with the episode's overrides applied."""
+    return scenario_mod.from_data(sweep_mod.apply_values(base_data, overrides, suite.source), f"{suite.source} ({task.name})")
+
+
 def plan_task(suite: Suite, task: Task, ctrl: dict, split: str, salt: bytes | None, limit: int | None = None):
     """(episodes, the in-domain ones as (episode, overrides), out-of-domain reasons by index, v_max).
     ``limit``: only the first ``limit`` episodes (``--limit``)."""
-    base_data, common = _task_data(suite, task, ctrl)
-    base_data = scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent)
+    base_data, common = task_base(suite, task, ctrl)
     eps = seeds_mod.episodes(suite, task, split, salt)[:limit]
     runnable, outside = [], {}
     v_max = None
     for ep in eps:
         ov = {**common, **ep.overrides()}
         try:
-            scn = scenario_mod.from_data(sweep_mod.apply_values(base_data, ov, suite.source), f"{suite.source} ({task.name})")
+            scn = episode_scenario(suite, task, base_data, ov)
         except ConfigError as err:
             if str(err.key).startswith("initial.theta"):
                 outside[ep.index] = f"outside the controller's domain: {err.expected.lstrip('!')}"
@@ -287,10 +297,8 @@ def record_worst(suite: Suite, ctrl: dict, records: list[dict], od: outputs.Outp
         rel = f"rerun/{task.name}/seed-{seed}.rrd"
         od.check_names([rel])
         od.make_dirs(f"rerun/{task.name}")
-        base_data, _ = _task_data(suite, task, ctrl)
-        base_data = scenario_mod.resolve_paths(base_data, Path(suite.bases[task.name]).parent)
-        scn = scenario_mod.from_data(sweep_mod.apply_values(base_data, plans[task.name][rec["index"]], suite.source),
-                                     f"{suite.source} ({task.name})")
+        base_data, _ = task_base(suite, task, ctrl)
+        scn = episode_scenario(suite, task, base_data, plans[task.name][rec["index"]])
         built = runner.build_plants(scn, task.plant)
         recorder = Recorder(f"save:{od.path / rel}", od.path, scn, list(built))
         od.register([rel])
@@ -319,7 +327,8 @@ def _write_parquet(path: Path, records: list[dict]) -> None:
                              for k, vals in cols.items()}), path)
 
 
-def verify(path: str | Path, tasks: int = 1, workers: int = 1, plugins: tuple[str, ...] = ()) -> tuple[bool, list[str]]:
+def verify(path: str | Path, tasks: int = 1, workers: int = 1, plugins: tuple[str, ...] = (),
+           rerun_policy=None) -> tuple[bool, list[str]]:
     """Re-run every episode of ``tasks`` tasks of a dev ``bench.json`` (the first ones in suite
     order that ran any episode) in a temporary directory and compare every record field bit for
     bit. Returns (ok, lines)."""
@@ -339,8 +348,13 @@ def verify(path: str | Path, tasks: int = 1, workers: int = 1, plugins: tuple[st
     with tempfile.TemporaryDirectory(prefix="ftctrl-bench-verify-") as tmp:
         from ..results import _clean
 
-        fresh = _clean(run_tasks(suite, ctrl, "dev", None, Path(tmp), workers, plugins=plugins, tasks=chosen,
-                                 limit=doc.get("limit")))
+        if doc.get("policy"):  # a policy result: re-run through ftctrl.gym, the policy file as recorded
+            if rerun_policy is None:
+                raise ConfigError(str(path), "!a policy result: verify it with ftctrl bench verify (ftctrl.bench.policy)")
+            fresh = _clean(rerun_policy(suite, doc["policy"], chosen))
+        else:
+            fresh = _clean(run_tasks(suite, ctrl, "dev", None, Path(tmp), workers, plugins=plugins, tasks=chosen,
+                                     limit=doc.get("limit")))
     old = [e for e in doc["episodes"] if e["task"] in chosen]
     lines, ok = [], True
     for a, b in zip(old, json.loads(json.dumps(fresh))):
