@@ -14,7 +14,7 @@ Registered controllers (``controller.name`` in a scenario):
 from __future__ import annotations
 
 from ..registration import check as _check_clash
-from .base import Controller, RobotScaled
+from .base import Controller, RobotScaled, Tunable
 
 _REGISTRY: dict[str, type[Controller]] = {}
 
@@ -53,4 +53,4 @@ def names() -> list[str]:
 
 from . import aicardi1995, aicardi1995_robust, anftsmc, astolfi1996, defoort2016, nftsmc, posq  # noqa: E402,F401  (register the built-ins)
 
-__all__ = ["Controller", "register", "unregister", "get", "names"]
+__all__ = ["Controller", "RobotScaled", "Tunable", "register", "unregister", "get", "names"]

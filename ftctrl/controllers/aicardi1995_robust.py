@@ -62,7 +62,7 @@ from dataclasses import dataclass
 from ..config import param
 from . import register
 from .aicardi1995 import _ROBOT_MARGIN, Aicardi1995, AicardiGains
-from .base import Controller, RobotScaled
+from .base import Controller, RobotScaled, Tunable
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,16 @@ class Aicardi1995Robust(Controller):
         # a 7 mm region: tuned on 30 draws of seed 13 (module docstring), not on the evaluated seed 11
         "robust_wide": RobotScaled(lambda e: _scaled(e, goal_radius=0.007), "robust with a 7 mm goal region"),
     }
+    # ftctrl tune's search space (the envelope v_max, omega_max comes from the robot, not searched)
+    tunable = (
+        Tunable("gamma", 0.2, 5.0, log=True, doc="v = gamma cos(alpha) e [1/s] (1.0)"),
+        Tunable("k", 0.5, 10.0, log=True, doc="omega = k alpha + ... [1/s] (2.7); k > 0 for the Lyapunov argument"),
+        Tunable("h", 0.2, 5.0, log=True, doc="weight of theta in omega [-] (1.0)"),
+        Tunable("filter_tau", 1e-3, 0.1, log=True, doc="pose low-pass time constant [s] (0.01; 0 = off is outside)"),
+        Tunable("goal_radius", 1e-3, 0.02, log=True, doc="goal-hold region [m] (0.004), inside the 0.02 m tolerance"),
+        Tunable("k1", 1.0, 50.0, log=True, doc="hold gain on the along-heading error [1/s] (15)"),
+        Tunable("k2", 1.0, 50.0, log=True, doc="hold gain on the heading [1/s] (25)"),
+    )
     signal_names = ("e", "alpha", "theta_goal")
     memory_names = ("x_f", "y_f", "phi_f", "filter_started", "in_goal_zone")
 

@@ -20,7 +20,16 @@ from dataclasses import dataclass
 
 from ..config import param
 from . import register
-from .nftsmc import SwitchingController, SwitchingGains, _nan_like, adaptation_weight, fixed_time_u0, sliding_u1
+from .base import Tunable
+from .nftsmc import (
+    SWITCHING_TUNABLE,
+    SwitchingController,
+    SwitchingGains,
+    _nan_like,
+    adaptation_weight,
+    fixed_time_u0,
+    sliding_u1,
+)
 
 
 @dataclass(frozen=True)
@@ -55,6 +64,14 @@ class ANFTSMC(SwitchingController):
         # the sample-rate chattering the servos cannot follow. Used by the physics scenarios.
         "physics": ANFTSMCGains(a=0.5, h2=2.0, h1=0.5, boundary_layer=0.05),
     }
+    # ftctrl tune's search space: the switching gains (nftsmc.SWITCHING_TUNABLE: A0, T1 and c0, c1,
+    # c2 of (10)/(40), h1 and h2 of (20), a and b of (17), K2 of (41), the boundary-layer width)
+    # and the adaptation rates mu0, mu1, mu2 of (31)-(33). Exponents (alpha1, alpha2, beta1, beta2)
+    # are not searched: the fixed-time proof constrains them (alpha1 > 1 > alpha2, 1 < beta1 < beta2).
+    tunable = (*SWITCHING_TUNABLE,
+               Tunable("mu0", 1e-3, 1.0, log=True, doc="mu0, adaptation rate of d0_hat in (31) (0.0118)"),
+               Tunable("mu1", 1e-3, 1.0, log=True, doc="mu1, adaptation rate of d1_hat in (32) (0.01)"),
+               Tunable("mu2", 1e-3, 1.0, log=True, doc="mu2, adaptation rate of d2_hat in (33) (0.01)"))
     memory_names = ("d0_hat", "d1_hat", "d2_hat")
 
     def initial_memory(self):

@@ -15,7 +15,8 @@ controller object can serve a single run and a batch of runs at once.
 
 To add a controller, subclass :class:`Controller`, give it a ``Gains`` dataclass and a
 ``presets`` dict, implement :meth:`Controller.law`, and decorate it with
-:func:`ftctrl.controllers.register`.
+:func:`ftctrl.controllers.register`. To make it tunable by ``ftctrl tune`` (:mod:`ftctrl.tune`),
+declare its search space next to its presets: ``tunable = (Tunable("a", 0.05, 5.0, log=True), ...)``.
 """
 
 from __future__ import annotations
@@ -45,6 +46,29 @@ class RobotScaled:
         return self.gains(envelope)
 
 
+@dataclasses.dataclass(frozen=True)
+class Tunable:
+    """One gain ``ftctrl tune`` may search: a field of the controller's ``Gains``, its range
+    ``[low, high]`` (in the gain's own unit), searched on a log or a linear scale, as a float or an
+    integer (Optuna's ``suggest_float(..., log=)`` / ``suggest_int``). ``doc`` says why the range."""
+
+    name: str
+    low: float
+    high: float
+    log: bool = False
+    integer: bool = False
+    doc: str = ""
+
+    def __post_init__(self):
+        if not self.low < self.high:
+            raise ValueError(f"tunable {self.name}: low {self.low!r} must be < high {self.high!r}")
+        if self.log and self.low <= 0.0:
+            raise ValueError(f"tunable {self.name}: a log scale needs low > 0, got {self.low!r}")
+
+    def contains(self, value: float) -> bool:
+        return self.low <= value <= self.high and (not self.integer or float(value).is_integer())
+
+
 STATE_NAMES = {"chained": ("z0", "z1", "z2"), "unicycle": ("x_fb", "y_fb", "theta_fb")}
 INPUT_NAMES = {"chained": ("u0", "u1"), "unicycle": ("v_cmd", "omega_cmd")}
 
@@ -61,6 +85,7 @@ class Controller:
             (never the default preset).
         memory_names: names of the controller's own integrated states (logged per step).
         signal_names: names of extra per-step outputs, e.g. ``("sigma",)``.
+        tunable: the gains ``ftctrl tune`` searches, each a :class:`Tunable` (empty: not tunable).
         claims_fixed_time: whether the paper claims a fixed-time bound for this law.
         coordinates: ``"chained"`` or ``"unicycle"`` (module docstring); it names the logged
             state and input columns (:attr:`state_names`, :attr:`input_names`).
@@ -71,6 +96,7 @@ class Controller:
     default_preset: ClassVar[str] = "paper"  # the preset a scenario gets when it names none
     Gains: ClassVar[type]
     presets: ClassVar[dict[str, Any]] = {}
+    tunable: ClassVar[tuple[Tunable, ...]] = ()
     memory_names: ClassVar[tuple[str, ...]] = ()
     signal_names: ClassVar[tuple[str, ...]] = ()
     claims_fixed_time: ClassVar[bool] = False

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from ..config import ConfigError, param
 from ..mathops import Ops
 from . import register
-from .base import Controller
+from .base import Controller, Tunable
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,24 @@ class SwitchingGains:
             raise ConfigError("A0", "a non-zero number (Section 3)", self.A0)
         if not self.beta2 > self.beta1:
             raise ConfigError("beta2", f"a number > beta1 = {self.beta1:g} (17)", self.beta2)
+
+
+# The search space of ftctrl tune for the switching laws (paper symbols; printed values in brackets).
+# boundary_layer's printed 0 (pure sign) lies outside its log range: a log scale cannot reach 0,
+# and tuning a width means using the named sat() variant, not the printed law.
+SWITCHING_TUNABLE = (
+    Tunable("A0", 0.2, 1.5, doc="U0 = A0 for t <= T1, (10) [m/s] (1.0): the forward speed of the reaching phase"),
+    Tunable("T1", 1.0, 12.0, doc="switching time of (40)-(41) [s] (4.0); below the suite's 20 s horizons"),
+    Tunable("c0", 0.1, 5.0, log=True, doc="gain on sig(Z0)^alpha1 in (10) (0.78)"),
+    Tunable("c1", 0.1, 5.0, log=True, doc="gain on sig(Z0)^alpha2 in (10) (0.78)"),
+    Tunable("c2", 0.1, 5.0, log=True, doc="gain on sign(Z0) in (10) (3.0)"),
+    Tunable("h1", 0.05, 10.0, log=True, doc="h1, the linear reaching gain on sigma in (20) (2.0)"),
+    Tunable("h2", 0.05, 10.0, log=True, doc="h2 of K1 = delta1 + h2 in (20) (0.5)"),
+    Tunable("a", 0.05, 5.0, log=True, doc="a, the gain on sig(dZ1/dt)^beta1 in the sliding variable (17) (0.1)"),
+    Tunable("b", 0.1, 10.0, log=True, doc="b, the gain on sig(Z1)^beta2 in (17) (1.0)"),
+    Tunable("K2", 0.1, 5.0, log=True, doc="U1 = -K2 sign(Z2) for t > T1, (41) (not printed; 1.0)"),
+    Tunable("boundary_layer", 1e-3, 0.3, log=True, doc="sat(x / width) for sign(x) (0: sign, as printed)"),
+)
 
 
 def sliding_u1(g: SwitchingGains, z1, z2, d0, d1, d2, ops: Ops):
@@ -129,6 +147,8 @@ class NFTSMC(SwitchingController):
         "boundary_layer": NFTSMCGains(boundary_layer=0.01),
         "tuned": NFTSMCGains(a=0.5, h2=2.0),  # NOT printed; same reason as anftsmc's "tuned"
     }
+    tunable = (*SWITCHING_TUNABLE,
+               Tunable("d0", 0.05, 5.0, log=True, doc="d0 of the bound delta1 = d0 + d1|Z1| + d2|Z2| (16) (not printed; 0.8)"))
 
     def law(self, t, z0, z1, z2, memory, dt, ops):
         g = self.gains

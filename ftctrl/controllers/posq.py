@@ -59,7 +59,7 @@ from dataclasses import dataclass
 from ..config import param
 from . import register
 from .aicardi1995 import _ROBOT_MARGIN
-from .base import Controller, RobotScaled
+from .base import Controller, RobotScaled, Tunable
 
 
 def _envelope(e) -> dict[str, float]:
@@ -99,6 +99,13 @@ class POSQ(Controller):
         # the robot's wheel-speed envelope at 80 % (module docstring), scaled from the scenario's robot
         "robot": RobotScaled(lambda e: POSQGains(**_envelope(e)), "bench_mr gains inside 80 % of the robot envelope"),
     }
+    # ftctrl tune's search space (the envelope v_max, omega_max comes from the robot, not searched)
+    tunable = (
+        Tunable("K_rho", 0.1, 2.0, log=True, doc="speed bound of v = K_rho tanh(K_v rho) [m/s] (1.2)"),
+        Tunable("K_v", 0.2, 10.0, log=True, doc="v = K_rho tanh(K_v rho) [1/m] (1.0)"),
+        Tunable("K_alpha", 0.5, 15.0, log=True, doc="omega = K_alpha alpha + K_beta beta [1/s] (3.0)"),
+        Tunable("K_beta", -5.0, -0.1, doc="omega = K_alpha alpha + K_beta beta [1/s] (-1.0), negative: a linear range"),
+    )
     signal_names = ("rho", "alpha", "beta")
     memory_names = ("beta_held",)
 
