@@ -611,6 +611,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench.cli import add_parser as add_bench
 
     add_bench(sub, _positive_int, quiet_arg)
+    from .tune import add_parser as add_tune
+
+    add_tune(sub, _positive_int, quiet_arg)
     limit_help = ("raise a size or cost limit, e.g. steps=1e8 or memory=16GiB (repeatable; names and defaults: "
                   "README, 'Limits')")
     for name in ("run", "validate", "sweep", "gap"):

@@ -59,7 +59,7 @@ from .config import ConfigError
 MARKER = ".ftctrl-output.json"
 LOCK = ".ftctrl-lock"
 MARKER_FORMAT = 2
-KINDS = ("run", "sweep", "report", "figures", "gap", "bench", "board")
+KINDS = ("run", "sweep", "report", "figures", "gap", "bench", "board", "tune")
 _STAGE_PREFIX = ".ftctrl-staging-"
 _PROBE_PREFIX = ".ftctrl-probe-"
 _CLOEXEC = getattr(os, "O_CLOEXEC", 0)

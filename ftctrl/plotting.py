@@ -570,3 +570,38 @@ def plot_board(rec: dict, out: Path) -> list[Path]:
     fig.savefig(written[-1], dpi=110)
     plt.close(fig)
     return written
+
+
+def plot_tune(rows: list[dict], importances: dict[str, float], summary: dict, path: Path) -> Path:
+    """The figure of an ``ftctrl tune`` study: the dev score per trial (complete trials, pruned
+    ones marked, the best so far) and the gains' importances (PED-ANOVA, :func:`ftctrl.tune.importances`)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [3, 2]})
+    ax = axes[0]
+    done = [(r["number"], r["value"]) for r in rows if r["state"] == "COMPLETE" and r["value"] is not None]
+    pruned = [r["number"] for r in rows if r["state"] == "PRUNED"]
+    if done:
+        n, v = zip(*done)
+        ax.plot(n, v, "o", color="#222222", label="complete")
+        ax.step(n, np.maximum.accumulate(v), where="post", color="#4682dc", label="best so far")
+    if pruned:
+        ax.plot(pruned, [0.0] * len(pruned), "x", color="#c0392b", label="pruned (after its first tasks)")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("dev score (mean composite over the tasks)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(f"{summary['controller']}/{summary['preset']} on {', '.join(summary['tasks'])}", fontsize=9)
+    ax = axes[1]
+    if importances:
+        names = list(importances)[::-1]
+        ax.barh(names, [importances[k] for k in names], color="#4682dc")
+        ax.set_xlabel("importance (PED-ANOVA, optuna.importance)")
+    else:
+        ax.text(0.5, 0.5, "importances need 2 complete trials\nwith different scores", ha="center", va="center",
+                transform=ax.transAxes, fontsize=9)
+        ax.set_axis_off()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
