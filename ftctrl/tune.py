@@ -24,7 +24,10 @@ Optuna does the search:
   adds N trials to it. ``--workers N`` runs N processes on the one study (each its own sampler
   seed, ``seed + k``; with several workers the proposals depend on timing and are not
   reproducible). The study records what it tunes (controller, preset, gains, suite manifest,
-  tasks); a rerun that asks for something else is refused.
+  tasks); a rerun that asks for something else is refused. ``--start-at-preset`` makes a fresh
+  study's first trial the preset's own values (``study.enqueue_trial``), so the best found on dev
+  is never below the preset's. Ctrl-C stops the study: the trial in flight is recorded as failed,
+  the files are written from the complete trials, and a rerun resumes.
 
 Written through :mod:`ftctrl.outputs` (kind ``tune``): ``best.yaml`` (the best trial's gains as a
 scenario fragment, and the ``--set`` line for ``ftctrl run``), ``best_preset.py`` (a plug-in that
@@ -71,6 +74,7 @@ class TuneSpec:
     workers: int = 1
     seed: int = 0
     preset_name: str = "tune_best"  # the preset name best_preset.py registers
+    start_at_preset: bool = False  # a fresh study's first trial: the preset's own values of the searched gains
 
     def identity(self) -> dict:
         """What a resumed study must share with the one in the storage."""
@@ -83,7 +87,8 @@ class TuneSpec:
 
 
 def spec_from_args(controller: str, suite_arg: str | None, tasks: str | None, trials: int, workers: int = 1,
-                   seed: int = 0, gains: str | None = None, preset_name: str = "tune_best") -> TuneSpec:
+                   seed: int = 0, gains: str | None = None, preset_name: str = "tune_best",
+                   start_at_preset: bool = False) -> TuneSpec:
     """Check the command line (one-line :class:`ConfigError` for each bad input)."""
     from . import controllers
     from .bench import run as bench_run
@@ -111,6 +116,18 @@ def spec_from_args(controller: str, suite_arg: str | None, tasks: str | None, tr
         chosen = tuple(declared[n] for n in names)
     else:
         chosen = tuple(cls.tunable)
+    if start_at_preset:
+        from .controllers import RobotScaled
+
+        base = cls.presets[ctrl["preset"]]
+        if isinstance(base, RobotScaled):
+            raise ConfigError("--start-at-preset", f"!{ctrl['name']}/{ctrl['preset']} is scaled from the robot: it has "
+                              "no single value to start at", source="command line")
+        for g in chosen:
+            if not g.contains(getattr(base, g.name)):
+                raise ConfigError("--start-at-preset", f"!{ctrl['name']}/{ctrl['preset']} has {g.name} = "
+                                  f"{getattr(base, g.name)!r}, outside its range [{g.low:g}, {g.high:g}]",
+                                  source="command line")
     try:
         check_name(preset_name, "--preset-name")
     except ConfigError as err:
@@ -127,7 +144,8 @@ def spec_from_args(controller: str, suite_arg: str | None, tasks: str | None, tr
                               "tasks: " + ", ".join(scored), source="command line")
     if len(set(names)) != len(names):
         raise ConfigError("--tasks", "distinct task names", tasks, source="command line")
-    return TuneSpec(ctrl["name"], ctrl["preset"], chosen, s, tuple(names), trials, workers, seed, preset_name)
+    return TuneSpec(ctrl["name"], ctrl["preset"], chosen, s, tuple(names), trials, workers, seed, preset_name,
+                    start_at_preset)
 
 
 # --- the objective ---------------------------------------------------------------------------------
@@ -268,11 +286,21 @@ def run(spec: TuneSpec, out: str | Path, overwrite: bool = False, plugins: tuple
         finished = (TrialState.COMPLETE, TrialState.PRUNED)
         before = len(study.get_trials(states=finished))
         target = before + spec.trials
+        if spec.start_at_preset and not study.trials:
+            from . import controllers
+
+            base = controllers.get(spec.controller).presets[spec.preset]
+            study.enqueue_trial({g.name: getattr(base, g.name) for g in spec.gains})
         if spec.workers == 1:
             from optuna.study import MaxTrialsCallback
 
-            study.optimize(_objective(spec, plugins), n_trials=spec.trials,
-                           callbacks=[MaxTrialsCallback(target, states=finished), _Printer(quiet, spec)])
+            try:
+                study.optimize(_objective(spec, plugins), n_trials=spec.trials,
+                               callbacks=[MaxTrialsCallback(target, states=finished), _Printer(quiet, spec)])
+            except KeyboardInterrupt:  # the study keeps its trials; write what the complete ones give, then stop
+                if study.get_trials(states=(TrialState.COMPLETE,)):
+                    write_outputs(od, optuna.load_study(study_name=STUDY_NAME, storage=storage(db)), spec, before)
+                raise
         else:
             import multiprocessing as mp
 
@@ -459,6 +487,8 @@ def add_parser(sub, positive_int, quiet_arg) -> None:
     sp.add_argument("--trials", type=int, required=True, help="trials to add to the study, >= 1")
     sp.add_argument("--workers", type=positive_int, default=1, help="processes sharing the study, >= 1")
     sp.add_argument("--seed", type=int, default=0, help="the sampler's seed (default 0)")
+    sp.add_argument("--start-at-preset", action="store_true",
+                    help="a fresh study's first trial is the preset's own values of the searched gains")
     sp.add_argument("--preset-name", default="tune_best", help="the preset name best_preset.py adds (default tune_best)")
     sp.add_argument("--out", required=True, help="the study's directory (study.db and the written files); reuse it to resume")
     sp.add_argument("--overwrite", action="store_true", help="write into an --out that holds files ftctrl did not write")
@@ -468,7 +498,7 @@ def add_parser(sub, positive_int, quiet_arg) -> None:
 
 def cmd_tune(args) -> int:
     spec = spec_from_args(args.controller, args.suite, args.tasks, args.trials, args.workers, args.seed, args.gains,
-                          args.preset_name)
+                          args.preset_name, args.start_at_preset)
     try:
         import optuna  # noqa: F401
     except ImportError:
