@@ -5,8 +5,12 @@ baselines included), writes each result under ``--keep DIR`` if given, builds th
 (ftctrl/bench/board.py) and writes benchmarks/results/leaderboard.json (the board's record) and
 docs/leaderboard.md (generated from it; tests/test_bench_board.py checks the two agree), and the
 top rows into README (between its ``leaderboard`` markers). ``--text-only`` rebuilds the Markdown
-from the committed record without running. Run:
-``.venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--text-only]``.
+from the committed record without running. With ``--salt-file FILE`` (the maintainers' held-out
+salt) the entries of :data:`TEST_ENTRIES` (presets tuned on dev, and the printed gains they are
+compared with) are also run on the test split and shown beside their dev numbers. ``--reuse``
+takes a result already under ``--keep DIR`` (same suite manifest) instead of running it again. Run:
+``.venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--salt-file FILE] [--keep DIR [--reuse]]
+[--text-only]``.
 """
 
 from __future__ import annotations
@@ -22,13 +26,19 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ftctrl import controllers  # noqa: E402
-from ftctrl.bench import board, run, suite  # noqa: E402
+from ftctrl.bench import board, run, seeds, suite  # noqa: E402
 
 RECORD = ROOT / "benchmarks" / "results" / "leaderboard.json"
 DOC = ROOT / "docs" / "leaderboard.md"
 README = ROOT / "README.md"
 BEGIN, END = "<!-- begin leaderboard -->", "<!-- end leaderboard -->"
 TOP = 5
+# Scored on the held-out test split as well (with --salt-file): every preset tuned on the dev seeds,
+# beside the printed gains, so that a dev score bought by fitting the public seeds shows.
+TEST_ENTRIES = ("anftsmc/bench_tuned", "anftsmc/paper", "anftsmc/physics")
+# Presets added since the committed record was generated (the next full run puts them on the board;
+# tests/test_bench_board.py allows only these to be missing). Empty this after regenerating.
+PENDING = ("anftsmc/bench_tuned",)
 
 
 def entries() -> list[str]:
@@ -57,30 +67,46 @@ def write_text(rec: dict) -> None:
         README.write_text(text[:a] + readme_block(rec) + text[b:])
 
 
+def _same_suite(out: Path, sha: str, split: str) -> bool:
+    doc = json.loads((out / "bench.json").read_text())
+    return doc.get("split") == split and doc["provenance"]["manifest"]["sha256"] == sha
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", nargs="*")
     ap.add_argument("--keep", help="keep each bench result under this directory")
+    ap.add_argument("--reuse", action="store_true", help="use a result already under --keep (same suite) as it is")
+    ap.add_argument("--salt-file", help="the held-out salt: also run TEST_ENTRIES on the test split")
     ap.add_argument("--text-only", action="store_true")
     args = ap.parse_args()
     if args.text_only:
         write_text(json.loads(RECORD.read_text()))
         return
     s = suite.load("default")
-    todo = args.only or entries()
+    sha = suite.manifest(s)["sha256"]
+    salt = seeds.read_salt(args.salt_file, s) if args.salt_file else None
+    todo = [(e, "dev") for e in (args.only or entries())]
+    todo += [(e, "test") for e in TEST_ENTRIES if salt is not None and e in {x for x, _ in todo}]
     with tempfile.TemporaryDirectory() as tmp:
         where = Path(args.keep) if args.keep else Path(tmp)
         dirs = []
-        for e in todo:
+        for e, split in todo:
             t0 = time.perf_counter()
-            out = where / e.replace("/", "-")
-            run.run(s, e, out=out, workers=args.workers, quiet=True, overwrite=True)
-            print(f"{e}: {time.perf_counter() - t0:.1f} s", flush=True)
+            out = where / (e.replace("/", "-") + ("-test" if split == "test" else ""))
+            if args.reuse and (out / "bench.json").is_file() and _same_suite(out, sha, split):
+                print(f"{e} ({split}): reused {out}", flush=True)
+            else:
+                run.run(s, e, split=split, salt=salt if split == "test" else None, out=out, workers=args.workers,
+                        quiet=True, overwrite=True)
+                print(f"{e} ({split}): {time.perf_counter() - t0:.1f} s", flush=True)
             dirs.append(out)
-        rec = board.board(board.load_results(dirs))
+        rec = board.board(board.load_results(dirs, mixed_splits=True))
     for e in rec["entries"]:
         e["source"] = e["entry"]  # not a temporary path
+        if e.get("test"):
+            e["test"]["source"] = e["entry"] + " (test split)"
     RECORD.write_text(json.dumps(rec, indent=1) + "\n")
     write_text(rec)
     print(board.markdown(rec, top=len(rec["entries"])))

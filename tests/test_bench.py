@@ -287,3 +287,35 @@ def test_board_ranks_compares_and_refuses_other_suites(small_results, tmp_path, 
     capsys.readouterr()
     assert cli.main(["bench", "board", str(outs["anftsmc/tuned"]), str(out2), "--out", str(tmp_path / "b2")]) == 2
     assert "was run on another suite" in capsys.readouterr().err
+
+
+def test_board_shows_test_results_beside_their_dev_entries(small_results, tmp_path, capsys):
+    """A held-out result sits beside its dev entry (ranking unchanged, dev - test shown); a test
+    result of an entry without a dev result is refused; compare still needs one split."""
+    tmp, p, outs = small_results
+    salt = tmp_path / "salt"
+    salt.write_bytes(SALT)
+    test_out = tmp_path / "robotarium-test"
+    assert cli.main(["bench", "run", "aicardi1995/robotarium", "--suite", str(p), "--split", "test", "--salt-file",
+                     str(salt), "--out", str(test_out), "-q"]) == 0
+    bd = tmp_path / "board"
+    assert cli.main(["bench", "board", *map(str, outs.values()), str(test_out), "--out", str(bd)]) == 0
+    rec = json.loads((bd / "board.json").read_text())
+    assert rec["split"] == "dev" and len(rec["entries"]) == 2
+    e = next(e for e in rec["entries"] if e["entry"] == "aicardi1995/robotarium")
+    t = json.loads((test_out / "bench.json").read_text())
+    assert e["test"]["aggregate"]["mean"] == t["aggregate"]["mean"]
+    assert e["test"]["tasks"]["easy"]["successes"] == t["tasks"]["easy"]["successes"]
+    assert "test" not in next(x for x in rec["entries"] if x["entry"] == "anftsmc/tuned")
+    md = (bd / "board.md").read_text()
+    gap = f"| {e['aggregate']['mean'] - t['aggregate']['mean']:+.3f} |"  # the dev - test column
+    assert "Dev against held-out test seeds" in md
+    assert any(line.startswith("| `aicardi1995/robotarium` | ") and gap in line for line in md.splitlines())
+    capsys.readouterr()
+    lone = tmp_path / "tuned-test"
+    assert cli.main(["bench", "run", "anftsmc/tuned", "--suite", str(p), "--split", "test", "--salt-file", str(salt),
+                     "--out", str(lone), "-q"]) == 0
+    capsys.readouterr()
+    assert cli.main(["bench", "board", str(outs["aicardi1995/robotarium"]), str(lone), "--out", str(tmp_path / "b3")]) == 2
+    assert "has no dev result on the board" in capsys.readouterr().err
+    assert cli.main(["bench", "compare", str(outs["aicardi1995/robotarium"]), str(test_out)]) == 2

@@ -4,6 +4,12 @@ Results are comparable only when they were run on the same suite (equal manifest
 split; :func:`load_results` refuses a mix in one line. Entries are ranked by the aggregate mean
 composite (ties by IQM). Each entry is compared, paired on the same episodes, against the best
 baseline other than itself (the best-ranked entry whose controller is one of :data:`BASELINES`).
+
+A board may also be given held-out results (``--split test``) of some of its entries: the ranking
+stays on the dev split (where every entry has a result), and each test result is shown beside its
+dev entry (aggregate, success, dev - test), so over-fitting to the public dev seeds is visible
+(an entry tuned on dev that drops on test). A test result without a dev result of the same
+controller and preset is refused.
 """
 
 from __future__ import annotations
@@ -37,7 +43,9 @@ def label(doc: dict) -> str:
     return f"{c['name']}/{c['preset']}" if not c.get("policy") else f"policy {c['policy']}"
 
 
-def load_results(paths) -> list[dict]:
+def load_results(paths, mixed_splits: bool = False) -> list[dict]:
+    """The results, checked to be on one suite (and one split unless ``mixed_splits``: a board's
+    dev entries with test results beside them)."""
     docs = [read(p) for p in paths]
     if not docs:
         raise ConfigError("DIR", "at least one bench result", source="command line")
@@ -46,7 +54,7 @@ def load_results(paths) -> list[dict]:
         if d["provenance"]["manifest"]["sha256"] != ref["provenance"]["manifest"]["sha256"]:
             raise ConfigError(d["_source"], f"!was run on another suite than {ref['_source']} (manifest SHA-256 differs); "
                               "results are comparable only on the same suite", source="command line")
-        if d["split"] != ref["split"]:
+        if d["split"] != ref["split"] and not mixed_splits:
             raise ConfigError(d["_source"], f"!is the {d['split']} split, {ref['_source']} the {ref['split']} split",
                               source="command line")
     return docs
@@ -72,9 +80,28 @@ def ranked(docs: list[dict]) -> list[dict]:
     return sorted(docs, key=lambda d: (-d["aggregate"].get("mean", 0.0), -d["aggregate"].get("iqm", 0.0), label(d)))
 
 
+def _held_out(d: dict) -> dict:
+    """What the board shows of a test result: its aggregate and per-task successes (scores only)."""
+    return {"source": d["_source"], "aggregate": d["aggregate"],
+            "tasks": {t: {k: v[k] for k in ("episodes", "successes", "success_rate", "composite_mean")}
+                      for t, v in d["tasks"].items()}}
+
+
 def board(docs: list[dict]) -> dict:
-    """The board's record: ranked entries, each with its paired comparison against the best baseline."""
-    docs = ranked(docs)
+    """The board's record: ranked entries, each with its paired comparison against the best baseline
+    (and, where given, its test result beside it: module docstring)."""
+    tests = {label(d): d for d in docs if d["split"] == "test"}
+    dev = [d for d in docs if d["split"] != "test"]
+    if dev and tests:
+        for name, d in tests.items():
+            if name not in {label(x) for x in dev}:
+                raise ConfigError(d["_source"], f"!is a test result of {name}, which has no dev result on the board",
+                                  source="command line")
+        if sum(d["split"] == "test" for d in docs) != len(tests):
+            raise ConfigError("DIR", "!one test result per entry", source="command line")
+    else:
+        tests = {}
+    docs = ranked(dev or docs)
     base = [d for d in docs if d["controller"]["name"] in BASELINES]
     entries = []
     for rank, d in enumerate(docs, 1):
@@ -82,6 +109,8 @@ def board(docs: list[dict]) -> dict:
         cmp = stats.paired(composites(d), composites(ref)) if ref is not None else None
         entries.append({"rank": rank, "entry": label(d), "source": d["_source"], "aggregate": d["aggregate"],
                         "tasks": d["tasks"], "against": label(ref) if ref is not None else None, "paired": cmp})
+        if label(d) in tests:
+            entries[-1]["test"] = _held_out(tests[label(d)])
     first = docs[0]
     return {"suite": first["provenance"]["manifest"]["suite"], "version": first["provenance"]["manifest"]["version"],
             "manifest_sha256": first["provenance"]["manifest"]["sha256"], "split": first["split"], "entries": entries}
@@ -105,6 +134,19 @@ def markdown(rec: dict, top: int | None = None) -> str:
            f"`{rec['manifest_sha256'][:12]}`). Composite in [0, 1]: success x the weighted mean of the time, bound, "
            "effort and chattering scores; intervals: stratified bootstrap over episodes within tasks; the stress tier "
            "is left out of the aggregates.", "", markdown_table(head, rows)]
+    held = [e for e in entries if e.get("test")]
+    if held and not top:
+        head4 = ["controller", "dev mean composite [95 % CI]", "test mean composite [95 % CI]", "dev - test",
+                 "dev success", "test success"]
+        rows4 = []
+        for e in held:
+            a, b = e["aggregate"], e["test"]["aggregate"]
+            rows4.append([f"`{e['entry']}`", _ci(a["mean"], a["mean_ci"]), _ci(b["mean"], b["mean_ci"]),
+                          f"{a['mean'] - b['mean']:+.3f}", f"{a.get('success_mean', 0.0):.2f}",
+                          f"{b.get('success_mean', 0.0):.2f}"])
+        out += ["", "Dev against held-out test seeds (the test split's episodes are drawn from the maintainers' salt; "
+                "a large positive dev - test means the entry fits the public dev seeds, not the tasks):", "",
+                markdown_table(head4, rows4)]
     if top:
         return "\n".join(out)
     head2 = ["controller", *[f"`{t}`" + (" (stress)" if entries[0]["tasks"][t].get("stress") else "") for t in tasks]]

@@ -30,7 +30,8 @@ def add_parser(sub, positive_int, quiet_arg) -> None:
     sp.add_argument("b", help="another bench result on the same suite and split")
     sp.set_defaults(func=cmd_compare)
     sp = bsub.add_parser("board", help="a leaderboard (board.md, board.json, figures) of several bench results")
-    sp.add_argument("results", nargs="+", help="bench result directories (or bench.json files)")
+    sp.add_argument("results", nargs="+", help="bench result directories (or bench.json files); test-split results "
+                    "of entries on the board are shown beside their dev results")
     sp.add_argument("--out", required=True, help="board directory")
     sp.add_argument("--overwrite", action="store_true", help="write into an --out that holds files ftctrl did not write")
     sp.set_defaults(func=cmd_board)
@@ -84,7 +85,7 @@ def cmd_board(args) -> int:
     from ..plotting import PlottingUnavailable, plot_board
     from . import board
 
-    docs = board.load_results(args.results)
+    docs = board.load_results(args.results, mixed_splits=True)
     rec = board.board(docs)
     od = outputs.claim(Path(args.out), "board", args.overwrite, names=["board.md", "board.json"])
     with od:
