@@ -587,6 +587,7 @@ def plot_tune(rows: list[dict], importances: dict[str, float], summary: dict, pa
     if pruned:
         ax.plot(pruned, [0.0] * len(pruned), "x", color="#c0392b", label="pruned (after its first tasks)")
     ax.set_xlabel("trial")
+    ax.xaxis.get_major_locator().set_params(integer=True)
     ax.set_ylabel("dev score (mean composite over the tasks)")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)

@@ -384,6 +384,7 @@ def preset_yaml(spec: TuneSpec, gains: dict, summary: dict) -> str:
 
 
 def preset_plugin(spec: TuneSpec, gains: dict, summary: dict) -> str:
+    body = "".join(f"    {k!r}: {v!r},\n" for k, v in gains.items())
     return f'''"""Written by ftctrl tune: a plug-in that adds the study's best gains as the preset
 ``{spec.controller}/{spec.preset_name}`` ({spec.preset} with {len(gains)} gains replaced).
 
@@ -398,7 +399,8 @@ from ftctrl import controllers
 from ftctrl.controllers import RobotScaled
 
 NAME, BASE, PRESET = {spec.controller!r}, {spec.preset!r}, {spec.preset_name!r}
-GAINS = {gains!r}
+GAINS = {{
+{body}}}
 
 _cls = controllers.get(NAME)
 _base = _cls.presets[BASE]
@@ -449,7 +451,7 @@ def write_outputs(od: outputs.OutputDir, study, spec: TuneSpec, before: int) -> 
         "best": {"number": best.number, "value": best.value, "gains": gains,
                  "tasks": {t: {"composite_mean": best.user_attrs.get(f"composite:{t}"),
                                "success_rate": best.user_attrs.get(f"success:{t}")} for t in spec.tasks}},
-        "preset": {"name": spec.preset_name, "base": spec.preset, "gains": gains},
+        "written_preset": {"name": spec.preset_name, "base": spec.preset, "gains": gains},
         "importances": imp,
     }
     rows = history_rows(study, spec)

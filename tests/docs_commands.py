@@ -218,6 +218,10 @@ _BM = "ftctrl bench run --plugin my_controller.py proportional --suite smoke --o
 _BB = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench-base"
 _BA = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench-aicardi"
 _BN = "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-anftsmc"
+_TP = "ftctrl tune posq --suite smoke --tasks ideal_clean --gains K_v,K_alpha --trials 3 --out results/tune-posq"
+_TA = ("ftctrl tune anftsmc/physics --suite default --tasks robot_clean,robot_body_disturbance "
+       "--gains T1,h1,h2,a,K2,boundary_layer --start-at-preset --trials 10 --seed 1 --workers 1 "
+       "--preset-name bench_tuned --out results/tune-anftsmc-robot")
 REGISTRY: dict[str, Doc] = {
     # README: the scored suite
     _BM: Doc("fast", 0, needs=("plugin",), files=("results/bench-mine/bench.json",)),
@@ -232,6 +236,17 @@ REGISTRY: dict[str, Doc] = {
     "ftctrl bench compare results/bench-anftsmc results/bench-anftsmc": Doc(
         "fast", 0, after=(_BN,), output=("mean difference A - B: +0.0000 [+0.0000, +0.0000]",)),
     "ftctrl bench verify results/bench-aicardi": Doc("fast", 0, after=(_BA,), output=("bit for bit identical",)),
+    # docs/tune.md
+    _TP: Doc("fast", 0, output=("best trial",), files=("results/tune-posq/best_preset.py", "results/tune-posq/study.db")),
+    _TP.replace("--trials 3", "--trials 2"): Doc("fast", 0, after=(_TP,), output=("5 trials",)),
+    "ftctrl bench run posq/tune_best --plugin results/tune-posq/best_preset.py --suite smoke --out results/bench-posq-tuned":
+        Doc("fast", 0, after=(_TP,), files=("results/bench-posq-tuned/bench.json",)),
+    _TA: Doc("not run", why="the robot study: 10 trials of two MuJoCo tasks, about 35 min of CPU on the shared 2-core "
+             "machine; its record is benchmarks/results/tune_anftsmc_robot/"),
+    "ftctrl bench run anftsmc/bench_tuned --out results/bench-anftsmc-bench_tuned": Doc(
+        "not run", why="the default suite: minutes of CPU; benchmarks/board.py runs it for the board"),
+    ("ftctrl bench run anftsmc/bench_tuned --split test --salt-file /root/.ftctrl/test-salt "
+     "--out results/bench-anftsmc-bench_tuned-test"): Doc("not run", why="needs the maintainers' held-out salt"),
     # README: Two commands
     'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/ftctrl run paper_case1_anftsmc': Doc(
         "slow", 0, needs=("clone",), files=(".venv/bin/ftctrl", "results/paper_case1_anftsmc/summary.json")),

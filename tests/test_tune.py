@@ -159,3 +159,26 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, messag
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and message in err and "\n" not in err
     assert not out.exists()
+
+
+RECORD = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "tune_anftsmc_robot"
+
+
+def test_the_committed_bench_tuned_preset_is_the_study_s_best_trial():
+    """anftsmc/bench_tuned is the robot study's best trial over its base preset, gain for gain, and
+    the study record agrees with its own history."""
+    import dataclasses
+
+    doc = json.loads((RECORD / "tune.json").read_text())
+    cls = controllers.get("anftsmc")
+    assert doc["controller"] == "anftsmc" and doc["preset"] == "physics"
+    assert cls.presets["bench_tuned"] == dataclasses.replace(cls.presets[doc["preset"]], **doc["best"]["gains"])
+    rows = list(csv.DictReader((RECORD / "history.csv").open()))
+    done = [r for r in rows if r["state"] == "COMPLETE"]
+    assert len(done) == doc["trials"]["complete"]
+    best = max(done, key=lambda r: float(r["value"]))
+    assert int(best["number"]) == doc["best"]["number"] and float(best["value"]) == doc["best"]["value"]
+    assert doc["best"]["value"] == pytest.approx(sum(v["composite_mean"] for v in doc["best"]["tasks"].values())
+                                                 / len(doc["tasks"]), rel=1e-12)
+    first = rows[0]  # --start-at-preset: trial 0 is the base preset itself
+    assert all(float(first[g]) == getattr(cls.presets["physics"], g) for g in doc["gains"])

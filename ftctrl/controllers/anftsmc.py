@@ -63,6 +63,16 @@ class ANFTSMC(SwitchingController):
         # singularity. h1 = 0.5 lowers the initial yaw demand and a 0.05 boundary layer removes
         # the sample-rate chattering the servos cannot follow. Used by the physics scenarios.
         "physics": ANFTSMCGains(a=0.5, h2=2.0, h1=0.5, boundary_layer=0.05),
+        # NOT the paper's values: found by `ftctrl tune` (docs/tune.md, "ANFTSMC tuned for the robot"),
+        # "physics" with six gains searched on the default suite's dev seeds of robot_clean and
+        # robot_body_disturbance (8 episodes each): 8 complete trials (TPE seed 1, its first 10 are
+        # random: a seeded random search; the 1st is "physics" itself, dev score 0.109), best trial 7,
+        # dev score 0.156 (robot_clean 0.312, 5/8 settled; robot_body_disturbance 0.000). Study:
+        # benchmarks/results/tune_anftsmc_robot/. Command: ftctrl tune anftsmc/physics --suite default
+        # --tasks robot_clean,robot_body_disturbance --gains T1,h1,h2,a,K2,boundary_layer --start-at-preset
+        # --trials 10 --seed 1 --workers 1 --preset-name bench_tuned (stopped after 8 trials: CPU budget).
+        "bench_tuned": ANFTSMCGains(a=1.5821899961194195, h2=0.055087349761003664, h1=4.163597226075319,
+                                    boundary_layer=0.07133407671882765, T1=8.55151020449742, K2=4.786800508662936),
     }
     # ftctrl tune's search space: the switching gains (nftsmc.SWITCHING_TUNABLE: A0, T1 and c0, c1,
     # c2 of (10)/(40), h1 and h2 of (20), a and b of (17), K2 of (41), the boundary-layer width)
