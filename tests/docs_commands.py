@@ -385,7 +385,9 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/rerun_cost.py [--quick] [--print-only]": _bench(),
     ".venv/bin/python benchmarks/ownership.py [--repeats N] [--print-only]": _bench(),
     ".venv/bin/python benchmarks/bench_suite.py [--controller NAME/PRESET] [--workers 2]": _bench(),
-    ".venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--text-only]": _bench(),
+    ".venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--salt-file FILE] [--keep DIR [--reuse]] "
+    "[--text-only]": _bench(),
+    ".venv/bin/python benchmarks/tune_robot.py --keep DIR [--salt-file FILE]": _bench(),
     ".venv/bin/python benchmarks/viewer_screenshots.py": Doc("not run", why="needs the rerun viewer and mesa-vulkan-drivers; "
                                                              "rewrites docs/figures/viewer/"),
     ".venv/bin/python benchmarks/progress_overhead.py [--quick]": _bench(),
