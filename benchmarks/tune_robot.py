@@ -26,6 +26,19 @@ OUT = ROOT / "benchmarks" / "results" / "tune_anftsmc_robot" / "scores.json"
 ENTRIES = (("anftsmc/bench_tuned", "dev"), ("anftsmc/bench_tuned", "test"), ("anftsmc/paper", "dev"))
 
 
+def table(rec: dict) -> str:
+    """The Markdown table docs/tune.md shows (tests/test_tune.py checks it is there, as written here)."""
+    from ftctrl.tables import markdown_table
+
+    rows = list(rec["results"].values())
+    tasks = list(rows[0]["tasks"]) if rows else []
+    head = ["entry", "split", "mean composite [95 % CI]", "success", *[f"`{t}`" for t in tasks]]
+    body = [[f"`{r['entry']}`", r["split"], f"{r['mean']:.3f} [{r['mean_ci'][0]:.3f}, {r['mean_ci'][1]:.3f}]",
+             f"{r['success_mean']:.2f}", *[f"{r['tasks'][t]['successes']}/{r['tasks'][t]['episodes']}" for t in tasks]]
+            for r in rows]
+    return markdown_table(head, body)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keep", required=True, help="bench results directory (reused when present)")
@@ -60,6 +73,7 @@ def main() -> None:
         print(f"{k:28s} mean composite {r['mean']:.3f} [{r['mean_ci'][0]:.3f}, {r['mean_ci'][1]:.3f}], "
               f"success {r['success_mean']:.2f}; " + ", ".join(f"{t} {v['successes']}/{v['episodes']}"
                                                          for t, v in r["tasks"].items()))
+    print(table(rec))
     print(f"wrote {OUT.relative_to(ROOT)}")
 
 

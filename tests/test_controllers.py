@@ -164,6 +164,7 @@ def test_non_paper_presets_differ_only_where_documented():
     expected = {
         ("anftsmc", "tuned"): {"a", "h2"},
         ("anftsmc", "physics"): {"a", "h2", "h1", "boundary_layer"},
+        ("anftsmc", "bench_tuned"): {"a", "h2", "h1", "boundary_layer", "T1", "K2"},  # ftctrl tune (docs/tune.md)
         ("nftsmc", "tuned"): {"a", "h2"},
         ("defoort2016", "tuned"): {"v_i"},
         ("anftsmc", "boundary_layer"): {"boundary_layer"},

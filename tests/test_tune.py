@@ -182,3 +182,20 @@ def test_the_committed_bench_tuned_preset_is_the_study_s_best_trial():
                                                  / len(doc["tasks"]), rel=1e-12)
     first = rows[0]  # --start-at-preset: trial 0 is the base preset itself
     assert all(float(first[g]) == getattr(cls.presets["physics"], g) for g in doc["gains"])
+
+
+def test_docs_quote_the_study_and_the_scores_as_recorded():
+    import importlib.util
+
+    root = RECORD.parents[2]
+    text = (root / "docs" / "tune.md").read_text()
+    doc = json.loads((RECORD / "tune.json").read_text())
+    rows = list(csv.DictReader((RECORD / "history.csv").open()))
+    assert f"dev score on the two tasks {doc['best']['value']:.3f}" in text
+    assert f"against {float(rows[0]['value']):.3f} for `physics` (trial 0" in text
+    assert f"{doc['trials']['complete']} complete trials" in text
+    spec = importlib.util.spec_from_file_location("tune_robot", root / "benchmarks" / "tune_robot.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    scores = json.loads(mod.OUT.read_text())
+    assert mod.table(scores) in text
