@@ -6,7 +6,9 @@ table and writes benchmarks/results/tune_anftsmc_robot/scores.json (docs/tune.md
 tests/test_tune.py keeps the two in step). The test split needs the maintainers' salt
 (``--salt-file``); only its scores are read. The study itself is ``ftctrl tune`` (docs/tune.md);
 its record is benchmarks/results/tune_anftsmc_robot/tune.json. Run:
-``.venv/bin/python benchmarks/tune_robot.py --keep DIR [--salt-file FILE]``.
+``.venv/bin/python benchmarks/tune_robot.py --keep DIR [--salt-file FILE]``. A dev result missing
+under DIR is taken from the committed board (benchmarks/results/leaderboard.json) when that was
+run on the same suite manifest.
 """
 
 from __future__ import annotations
@@ -23,7 +25,9 @@ sys.path.insert(0, str(ROOT))
 from ftctrl.bench import board, run, seeds, suite  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "tune_anftsmc_robot" / "scores.json"
-ENTRIES = (("anftsmc/bench_tuned", "dev"), ("anftsmc/bench_tuned", "test"), ("anftsmc/paper", "dev"))
+BOARD = ROOT / "benchmarks" / "results" / "leaderboard.json"
+ENTRIES = (("anftsmc/bench_tuned", "dev"), ("anftsmc/bench_tuned", "test"), ("anftsmc/physics", "dev"),
+           ("anftsmc/physics", "test"), ("anftsmc/paper", "dev"))
 
 
 def table(rec: dict) -> str:
@@ -48,8 +52,19 @@ def main() -> None:
     s = suite.load("default")
     sha = suite.manifest(s)["sha256"]
     rows = {}
+    board_rec = json.loads(BOARD.read_text())
+    on_board = {e["entry"]: e for e in board_rec["entries"]} if board_rec["manifest_sha256"] == sha else {}
     for entry, split in ENTRIES:
         out = Path(args.keep) / (entry.replace("/", "-") + ("-test" if split == "test" else ""))
+        if not (out / "bench.json").is_file() and split == "dev" and entry in on_board:
+            e = on_board[entry]  # a dev result of the committed board (same suite manifest)
+            a = e["aggregate"]
+            rows[f"{entry} {split}"] = {
+                "entry": entry, "split": split, "mean": a["mean"], "mean_ci": a["mean_ci"], "iqm": a["iqm"],
+                "success_mean": a["success_mean"], "source": "benchmarks/results/leaderboard.json",
+                "tasks": {t: {"successes": v["successes"], "episodes": v["episodes"],
+                              "composite_mean": v["composite_mean"]} for t, v in e["tasks"].items()}}
+            continue
         if not (out / "bench.json").is_file():
             if split == "test" and not args.salt_file:
                 print(f"{entry} ({split}): missing, and no --salt-file to run it", file=sys.stderr)
@@ -64,7 +79,8 @@ def main() -> None:
         a = doc["aggregate"]
         rows[f"{entry} {split}"] = {
             "entry": entry, "split": split, "mean": a["mean"], "mean_ci": a["mean_ci"], "iqm": a["iqm"],
-            "success_mean": a["success_mean"], "commit": doc["provenance"]["commit"],
+            "success_mean": a["success_mean"], "commit": doc["provenance"]["commit"], "source": f"ftctrl bench run {entry}"
+            + (" --split test" if split == "test" else ""),
             "tasks": {t: {"successes": v["successes"], "episodes": v["episodes"], "composite_mean": v["composite_mean"]}
                       for t, v in doc["tasks"].items()}}
     rec = {"suite": s.name, "version": s.spec.version, "manifest_sha256": sha, "results": rows}

@@ -134,25 +134,15 @@ def markdown(rec: dict, top: int | None = None) -> str:
            f"`{rec['manifest_sha256'][:12]}`). Composite in [0, 1]: success x the weighted mean of the time, bound, "
            "effort and chattering scores; intervals: stratified bootstrap over episodes within tasks; the stress tier "
            "is left out of the aggregates.", "", markdown_table(head, rows)]
-    held = [e for e in entries if e.get("test")]
-    if held and not top:
-        head4 = ["controller", "dev mean composite [95 % CI]", "test mean composite [95 % CI]", "dev - test",
-                 "dev success", "test success"]
-        rows4 = []
-        for e in held:
-            a, b = e["aggregate"], e["test"]["aggregate"]
-            rows4.append([f"`{e['entry']}`", _ci(a["mean"], a["mean_ci"]), _ci(b["mean"], b["mean_ci"]),
-                          f"{a['mean'] - b['mean']:+.3f}", f"{a.get('success_mean', 0.0):.2f}",
-                          f"{b.get('success_mean', 0.0):.2f}"])
-        out += ["", "Dev against held-out test seeds (the test split's episodes are drawn from the maintainers' salt; "
-                "a large positive dev - test means the entry fits the public dev seeds, not the tasks):", "",
-                markdown_table(head4, rows4)]
+    if not top:
+        out += held_out(rec)
     if top:
         return "\n".join(out)
     head2 = ["controller", *[f"`{t}`" + (" (stress)" if entries[0]["tasks"][t].get("stress") else "") for t in tasks]]
-    rows2 = [[f"`{e['entry']}`", *[f"{e['tasks'][t]['successes']}/{e['tasks'][t]['episodes']}" for t in tasks]]
-             for e in entries]
-    out += ["", "Successes per task (episodes settled within the task's tolerance, no failure):", "",
+    rows2 = [[f"`{e['entry']}`", *[f"{e['tasks'][t]['successes']}/{e['tasks'][t]['episodes']}" + _test_cell(e, t)
+                                   for t in tasks]] for e in entries]
+    out += ["", "Successes per task (episodes settled within the task's tolerance, no failure"
+            + ("; in parentheses the test split's, where run" if any(e.get("test") for e in entries) else "") + "):", "",
             markdown_table(head2, rows2)]
     head3 = ["controller", "against", "mean difference [95 % CI]", "P(better)", "tasks with Wilcoxon p < 0.05"]
     rows3 = []
@@ -166,6 +156,29 @@ def markdown(rec: dict, top: int | None = None) -> str:
     out += ["", "Paired against the best baseline (composite differences on the same episodes):", "",
             markdown_table(head3, rows3)]
     return "\n".join(out)
+
+
+def _test_cell(e: dict, task: str) -> str:
+    t = (e.get("test") or {}).get("tasks", {}).get(task)
+    return f" (test {t['successes']}/{t['episodes']})" if t else ""
+
+
+def held_out(rec: dict) -> list[str]:
+    """The dev-against-test table of the entries that have a test result (Markdown lines; none if none)."""
+    held = [e for e in rec["entries"] if e.get("test")]
+    if not held:
+        return []
+    head = ["controller", "dev mean composite [95 % CI]", "test mean composite [95 % CI]", "dev - test",
+            "dev success", "test success"]
+    rows = []
+    for e in held:
+        a, b = e["aggregate"], e["test"]["aggregate"]
+        rows.append([f"`{e['entry']}`", _ci(a["mean"], a["mean_ci"]), _ci(b["mean"], b["mean_ci"]),
+                     f"{a['mean'] - b['mean']:+.3f}", f"{a.get('success_mean', 0.0):.2f}",
+                     f"{b.get('success_mean', 0.0):.2f}"])
+    return ["", "Dev against held-out test seeds (the test split's episodes are drawn from the maintainers' salt; "
+            "a large positive dev - test means the entry fits the public dev seeds, not the tasks):", "",
+            markdown_table(head, rows)]
 
 
 def compare_text(a: dict, b: dict, p: dict) -> str:

@@ -99,6 +99,8 @@ def cmd_board(args) -> int:
             figs = []
         od.commit(stage, last="board.md")
     print(board.markdown(rec, top=len(rec["entries"])))
+    for line in board.held_out(rec):
+        print(line)
     print(f"wrote {od.path}/board.md, board.json" + (f" and {len(figs)} figures" if figs else ""))
     return 0
 
