@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ftctrl.bench import board, run, seeds, suite  # noqa: E402
+from ftctrl.bench import board, run, seeds, stats, suite  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "tune_anftsmc_robot" / "scores.json"
 BOARD = ROOT / "benchmarks" / "results" / "leaderboard.json"
@@ -84,6 +84,13 @@ def main() -> None:
             "tasks": {t: {"successes": v["successes"], "episodes": v["episodes"], "composite_mean": v["composite_mean"]}
                       for t, v in doc["tasks"].items()}}
     rec = {"suite": s.name, "version": s.spec.version, "manifest_sha256": sha, "results": rows}
+    keep = Path(args.keep)
+    a, b = keep / "anftsmc-bench_tuned-test", keep / "anftsmc-physics-test"
+    if (a / "bench.json").is_file() and (b / "bench.json").is_file():  # paired on the same held-out episodes
+        p = stats.paired(board.composites(board.read(a)), board.composites(board.read(b)))
+        rec["paired_test"] = {"a": "anftsmc/bench_tuned", "b": "anftsmc/physics", "mean_difference": p["mean_difference"],
+                              "mean_difference_ci": p["mean_difference_ci"], "p_a_better": p["p_a_better"],
+                              "tasks": p["tasks"]}
     OUT.write_text(json.dumps(rec, indent=1) + "\n")
     for k, r in rows.items():
         print(f"{k:28s} mean composite {r['mean']:.3f} [{r['mean_ci'][0]:.3f}, {r['mean_ci'][1]:.3f}], "
