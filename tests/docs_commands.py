@@ -205,6 +205,10 @@ _BB = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench
 _BA = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench-aicardi"
 _BN = "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-anftsmc"
 _GP = "ftctrl bench run --policy examples/gym_policy.py:policy --suite smoke --out results/bench-policy"
+_TP = "ftctrl tune posq --suite smoke --tasks ideal_clean --gains K_v,K_alpha --trials 3 --out results/tune-posq"
+_TA = ("ftctrl tune anftsmc/physics --suite default --tasks robot_clean,robot_body_disturbance "
+       "--gains T1,h1,h2,a,K2,boundary_layer --start-at-preset --trials 10 --seed 1 --workers 1 "
+       "--preset-name bench_tuned --out results/tune-anftsmc-robot")
 REGISTRY: dict[str, Doc] = {
     # docs/gym.md
     _GP: Doc("fast", 0, needs=("examples",), output=("aggregate (non-stress tasks)",),
@@ -228,6 +232,17 @@ REGISTRY: dict[str, Doc] = {
     "ftctrl bench verify results/bench-aicardi": Doc("fast", 0, after=(_BA,), output=("bit for bit identical",)),
     "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-worst --rerun save": Doc(
         "fast", 0, output=("rerun recordings of the worst episodes",), files=("results/bench-worst/bench.json",)),
+    # docs/tune.md
+    _TP: Doc("fast", 0, output=("best trial",), files=("results/tune-posq/best_preset.py", "results/tune-posq/study.db")),
+    _TP.replace("--trials 3", "--trials 2"): Doc("fast", 0, after=(_TP,), output=("5 trials",)),
+    "ftctrl bench run posq/tune_best --plugin results/tune-posq/best_preset.py --suite smoke --out results/bench-posq-tuned":
+        Doc("fast", 0, after=(_TP,), files=("results/bench-posq-tuned/bench.json",)),
+    _TA: Doc("not run", why="the robot study: 10 trials of two MuJoCo tasks, about 35 min of CPU on the shared 2-core "
+             "machine; its record is benchmarks/results/tune_anftsmc_robot/"),
+    "ftctrl bench run anftsmc/bench_tuned --out results/bench-anftsmc-bench_tuned": Doc(
+        "not run", why="the default suite: minutes of CPU; benchmarks/board.py runs it for the board"),
+    ("ftctrl bench run anftsmc/bench_tuned --split test --salt-file /root/.ftctrl/test-salt "
+     "--out results/bench-anftsmc-bench_tuned-test"): Doc("not run", why="needs the maintainers' held-out salt"),
     # README: Two commands
     'python3 -m venv .venv && .venv/bin/pip install -e ".[test]" && .venv/bin/ftctrl run paper_case1_anftsmc': Doc(
         "ci", 0, files=(".venv/bin/ftctrl", "results/paper_case1_anftsmc/summary.json")),
@@ -369,7 +384,9 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/rerun_cost.py [--quick] [--print-only]": _bench(),
     ".venv/bin/python benchmarks/ownership.py [--repeats N] [--print-only]": _bench(),
     ".venv/bin/python benchmarks/bench_suite.py [--controller NAME/PRESET] [--workers 2]": _bench(),
-    ".venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--text-only]": _bench(),
+    ".venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--salt-file FILE] [--keep DIR [--reuse]] "
+    "[--text-only]": _bench(),
+    ".venv/bin/python benchmarks/tune_robot.py --keep DIR [--salt-file FILE]": _bench(),
     ".venv/bin/python benchmarks/viewer_screenshots.py": Doc("not run", why="needs the rerun viewer and mesa-vulkan-drivers; "
                                                              "rewrites docs/figures/viewer/"),
     ".venv/bin/python benchmarks/progress_overhead.py [--quick]": _bench(),

@@ -14,7 +14,7 @@ Registered controllers (``controller.name`` in a scenario):
 from __future__ import annotations
 
 from . import aicardi1995, aicardi1995_robust, anftsmc, astolfi1996, defoort2016, nftsmc, posq  # noqa: E402,F401  (register the built-ins)
-from .base import Controller, RobotScaled  # noqa: F401
+from .base import Controller, RobotScaled, Tunable  # noqa: F401
 from .registry import _REGISTRY, get, names, register, unregister  # noqa: F401
 
-__all__ = ["Controller", "register", "unregister", "get", "names"]
+__all__ = ["Controller", "RobotScaled", "Tunable", "register", "unregister", "get", "names"]

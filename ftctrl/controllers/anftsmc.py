@@ -19,7 +19,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..config import param
-from .nftsmc import SwitchingController, SwitchingGains, _nan_like, adaptation_weight, fixed_time_u0, sliding_u1
+from .base import Tunable
+from .nftsmc import (
+    SWITCHING_TUNABLE,
+    SwitchingController,
+    SwitchingGains,
+    _nan_like,
+    adaptation_weight,
+    fixed_time_u0,
+    sliding_u1,
+)
 from .registry import register
 
 
@@ -54,7 +63,25 @@ class ANFTSMC(SwitchingController):
         # singularity. h1 = 0.5 lowers the initial yaw demand and a 0.05 boundary layer removes
         # the sample-rate chattering the servos cannot follow. Used by the physics scenarios.
         "physics": ANFTSMCGains(a=0.5, h2=2.0, h1=0.5, boundary_layer=0.05),
+        # NOT the paper's values: found by `ftctrl tune` (docs/tune.md, "ANFTSMC tuned for the robot"),
+        # "physics" with six gains searched on the default suite's dev seeds of robot_clean and
+        # robot_body_disturbance (8 episodes each): 8 complete trials (TPE seed 1, its first 10 are
+        # random: a seeded random search; the 1st is "physics" itself, dev score 0.109), best trial 7,
+        # dev score 0.156 (robot_clean 0.312, 5/8 settled; robot_body_disturbance 0.000). Study:
+        # benchmarks/results/tune_anftsmc_robot/. Command: ftctrl tune anftsmc/physics --suite default
+        # --tasks robot_clean,robot_body_disturbance --gains T1,h1,h2,a,K2,boundary_layer --start-at-preset
+        # --trials 10 --seed 1 --workers 1 --preset-name bench_tuned (stopped after 8 trials: CPU budget).
+        "bench_tuned": ANFTSMCGains(a=1.5821899961194195, h2=0.055087349761003664, h1=4.163597226075319,
+                                    boundary_layer=0.07133407671882765, T1=8.55151020449742, K2=4.786800508662936),
     }
+    # ftctrl tune's search space: the switching gains (nftsmc.SWITCHING_TUNABLE: A0, T1 and c0, c1,
+    # c2 of (10)/(40), h1 and h2 of (20), a and b of (17), K2 of (41), the boundary-layer width)
+    # and the adaptation rates mu0, mu1, mu2 of (31)-(33). Exponents (alpha1, alpha2, beta1, beta2)
+    # are not searched: the fixed-time proof constrains them (alpha1 > 1 > alpha2, 1 < beta1 < beta2).
+    tunable = (*SWITCHING_TUNABLE,
+               Tunable("mu0", 1e-3, 1.0, log=True, doc="mu0, adaptation rate of d0_hat in (31) (0.0118)"),
+               Tunable("mu1", 1e-3, 1.0, log=True, doc="mu1, adaptation rate of d1_hat in (32) (0.01)"),
+               Tunable("mu2", 1e-3, 1.0, log=True, doc="mu2, adaptation rate of d2_hat in (33) (0.01)"))
     memory_names = ("d0_hat", "d1_hat", "d2_hat")
 
     def initial_memory(self):
