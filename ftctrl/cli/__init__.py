@@ -18,7 +18,7 @@ import sys
 from .. import plugins
 from ..config import ConfigError
 from ..tables import run_table
-from . import gap, listing, plot, report, run, sweep
+from . import gap, listing, plot, report, run, sweep, tune
 from .common import (
     EXIT_BAD_INPUT,
     EXIT_BROKEN_PIPE,
@@ -38,7 +38,7 @@ from .run import traction_notes
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_BROKEN_PIPE", "EXIT_OK", "EXIT_RUN_FAILED", "build_parser", "keys_text", "main",
            "run_table", "traction_notes", "version"]
-COMMANDS = (run, listing, sweep, gap, plot, report)  # the order of ftctrl --help
+COMMANDS = (run, listing, sweep, gap, plot, report, tune)  # the order of ftctrl --help (bench after them)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,9 +51,6 @@ def build_parser() -> argparse.ArgumentParser:
     from ..bench.cli import add_parser as add_bench
 
     add_bench(sub, positive_int, quiet_arg)
-    from ..tune import add_parser as add_tune
-
-    add_tune(sub, positive_int, quiet_arg)
     limit_help = ("raise a size or cost limit, e.g. steps=1e8 or memory=16GiB (repeatable; names and defaults: "
                   "README, 'Limits')")
     for name in ("run", "validate", "sweep", "gap"):
