@@ -1,0 +1,328 @@
+"""The speed of a single run and of the batched ideal plant, each as a ratio measured in one run.
+
+Two comparisons (issue 22, section 3), every pair of sides interleaved rep by rep, best of
+``--reps`` (3):
+
+1. ``ftctrl run`` end to end against raw ``mj_step`` of the same scene while the robot drives.
+   The run: ``cli.main(["run", SCENARIO, "--plant", "mujoco", ...])`` in this process (model
+   build, settling, the run, metrics and result files written to a temporary ``--out``, no
+   recording; the interpreter's start and imports excluded), for 60 s at control_dt = 2 ms (2
+   physics steps per control step) and 1 ms (1 step). The paper preset (physics_case1_anftsmc)
+   fails at the tan(theta) singularity after 9-15 s, so the main scenario is the Aicardi 1995
+   baseline started 89 m from the goal (``initial.x = 80, initial.y = 40``), whose robot drives at
+   its wheel-speed limit for about 50 s of the 60. Raw: ``mj_step(model, data)`` once per physics
+   step (the same number of steps) on the run's own compiled model, ``ctrl`` held at the run's
+   median driving wheel commands (``|wheel_cmd| > 1 rad/s``), from a reset and a 0.5 s settle.
+   Also physics_case1_anftsmc itself (paper preset, case 1 wrench on the chassis), over the steps it
+   runs before its failure, raw ``mj_step`` over the same number of steps.
+2. The batched ideal plant (chained form (9), ANFTSMC paper gains, case 1 disturbance, 1,000
+   members from random initial poses, 6 s at control_dt 1 ms: past the switch at T1 = 4 s):
+   ``loop._batch_loop`` (controller ``step_batch``, ``IdealPlantBatch.step``, the row buffer, no
+   metrics) and ``runner.run_ideal_batch_metrics`` (metrics streamed) against a numba-compiled
+   per-member loop of the same law (here, written out in this file: a reference, not a second
+   definition in the package) over the same steps with the same sampled disturbance. The numba
+   loop's final states are compared with the numpy path's (``max |dz|``). Compile time excluded.
+
+Run: ``.venv/bin/python benchmarks/single_run_speed.py [--reps 3] [--label before] [--profile]``
+(numba optional: ``pip install numba``). Prints a table and writes
+benchmarks/results/single_run_speed.json (rows of every ``--label`` kept, the newest replacing
+its own label's). ``--profile`` prints a cProfile of one 12 s run at 1:1 and of the batched loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import cProfile
+import io
+import json
+import math
+import os
+import pstats
+import sys
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from ftctrl import cli, controllers, loop, runner, scenario  # noqa: E402
+from ftctrl.disturbances import PRESETS  # noqa: E402
+from ftctrl.plants.ideal import IdealPlantBatch  # noqa: E402
+from ftctrl.resources import bundled_scenarios  # noqa: E402
+from ftctrl.results import versions  # noqa: E402
+
+RESULTS = ROOT / "benchmarks" / "results" / "single_run_speed.json"
+DURATION = 60.0
+DRIVE = ("baseline_aicardi1995", ("initial.x=80", "initial.y=40"))
+PAPER = ("physics_case1_anftsmc", ())
+RATIOS = ((2e-3, 2), (1e-3, 1))  # control_dt, physics steps per control step (the model's 1 ms timestep)
+TARGETS = {2: 0.6, 1: 0.5}
+BATCH, BATCH_STEPS, BATCH_DT = 1000, 6000, 1e-3
+
+
+# --- 1. end to end against raw mj_step -------------------------------------------------------------
+def _sets(name, extra, dt):
+    return [f"duration={DURATION}", f"control_dt={dt}", *extra]
+
+
+def e2e(name, extra, dt, out):
+    """Wall time of ``ftctrl run`` (in process), its exit code and the physics steps it ran."""
+    argv = ["run", name, "--plant", "mujoco", "--out", out, "--quiet", "--overwrite"]
+    for s in _sets(name, extra, dt):
+        argv += ["--set", s]
+    t0 = time.perf_counter()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        code = cli.main(argv)
+    wall = time.perf_counter() - t0
+    summary = json.loads((Path(out) / "summary.json").read_text())
+    return wall, code, summary
+
+
+def run_facts(name, extra, dt):
+    """One run through the library: rows run, failure, the median driving wheel commands, the
+    model (the run's own, built from the scenario) and the share of rows with the robot driving."""
+    scn = scenario.load(bundled_scenarios()[name], ["plant=mujoco", *_sets(name, extra, dt)])
+    plant = runner.make_mujoco_plant(scn)
+    run = runner.run_mujoco(scn, plant)
+    c = run.trajectory.columns
+    wl, wr = c["wheel_cmd_l"], c["wheel_cmd_r"]
+    driving = (np.abs(wl) > 1.0) | (np.abs(wr) > 1.0)
+    ctrl = (float(np.median(wl[driving])), float(np.median(wr[driving]))) if driving.any() else (8.0, 10.0)
+    fail = run.trajectory.failure
+    return {"rows": run.trajectory.n_rows, "n_sub": plant.n_sub, "failed_at": None if fail is None else fail.t,
+            "driving_share": float(driving.mean()), "ctrl": ctrl, "model": plant.model}
+
+
+def raw_mj_step(model, ctrl, n):
+    d = mujoco.MjData(model)
+    mujoco.mj_resetData(model, d)
+    mujoco.mj_step(model, d, nstep=int(round(0.5 / model.opt.timestep)))  # settle on the wheels
+    d.ctrl[:2] = ctrl
+    step = mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step(model, d)
+    return time.perf_counter() - t0
+
+
+def end_to_end_rows(reps):
+    rows = []
+    cases = [(DRIVE, dt, n) for dt, n in RATIOS] + [(PAPER, dt, n) for dt, n in RATIOS]
+    facts = {c: run_facts(c[0][0], c[0][1], c[1]) for c in cases}
+    times = {c: {"raw": [], "run": []} for c in cases}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(reps):
+            for c in cases:  # interleaved: raw, run, raw, run ...
+                (name, extra), dt, n_sub = c
+                f = facts[c]
+                times[c]["raw"].append(raw_mj_step(f["model"], f["ctrl"], f["rows"] * f["n_sub"]))
+                wall, code, _ = e2e(name, extra, dt, os.path.join(tmp, "o"))
+                times[c]["run"].append(wall)
+                f["exit"] = code
+    for c in cases:
+        (name, extra), dt, n_sub = c
+        f, t = facts[c], times[c]
+        raw, run = min(t["raw"]), min(t["run"])
+        rows.append({"scenario": name, "sets": _sets(name, extra, dt), "control_dt": dt, "physics_steps_per_control": n_sub,
+                     "rows": f["rows"], "failed_at": f["failed_at"], "exit": f["exit"], "driving_share": f["driving_share"],
+                     "raw_ctrl": list(f["ctrl"]), "raw_s": raw, "run_s": run, "ratio": raw / run,
+                     "target": TARGETS[n_sub] if (name, extra) == DRIVE else None, "raw_all": t["raw"], "run_all": t["run"]})
+    return rows
+
+
+# --- 2. batched ideal plant against a numba per-member loop ------------------------------------------
+def batch_setup():
+    rng = np.random.default_rng(7)
+    r, p, th = 10 ** rng.uniform(-1, 1, BATCH), rng.uniform(-math.pi, math.pi, BATCH), rng.uniform(-1.2, 1.2, BATCH)
+    initial = (r * np.cos(p), r * np.sin(p), th)
+    c = controllers.get("anftsmc")()
+    dist = PRESETS["case1"]
+
+    def plant():
+        return IdealPlantBatch("chained", initial, dist, BATCH_DT, BATCH_STEPS)
+
+    return c, plant, initial
+
+
+def numpy_batch(c, make):
+    p = make()
+    z, mem, fails, rows_of = loop._batch_loop(c, p, BATCH_STEPS, loop.BLOCK_ROWS, lambda k0, r, a: None)
+    return z, rows_of
+
+
+def metrics_batch(initial):
+    scn = scenario.load(ROOT / "scenarios" / "paper_case1_anftsmc.yaml",
+                        [f"duration={BATCH_STEPS * BATCH_DT}", f"control_dt={BATCH_DT}"])
+    ics = list(zip(*(v.tolist() for v in initial)))
+    return runner.run_ideal_batch_metrics(scn, ics)
+
+
+def numba_loop():
+    """The per-member ANFTSMC + RK4 loop on (9), compiled (None without numba). The same
+    expressions as controllers/anftsmc.py, nftsmc.py (sliding_u1, fixed_time_u0) and
+    plants/ideal.py (rk4_chained, the failure check), written out for numba."""
+    try:
+        import numba
+    except ImportError:
+        return None
+
+    @numba.njit(cache=False, fastmath=False)
+    def sgn(x):
+        return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+    @numba.njit(cache=False, fastmath=False)
+    def run(z0, z1, z2, da0, da1, dm0, dm1, db0, db1, n, h, gains, z2_max, lim):
+        A0, T1, al1, al2, c0, c1, c2, h1, h2, a, b, be1, be2, K2, mu0, mu1, mu2 = gains
+        B = z0.shape[0]
+        rows = np.full(B, n)
+        out = np.empty((3, B))
+        for i in range(B):
+            x0, x1, x2 = z0[i], z1[i], z2[i]
+            e0 = e1 = e2 = 0.0
+            for k in range(n):
+                t = k * h
+                if t <= T1:
+                    az1, az2 = abs(x1), abs(x2)
+                    sigma = x1 + b * (az1 ** be2 * sgn(x1)) + a * (abs(A0 * x2) ** be1 * sgn(A0 * x2))
+                    ueq = -(1.0 / (be1 * a)) * az2 ** (2.0 - be1) * (1.0 + be2 * b * az1 ** (be2 - 1.0)) * sgn(x2)
+                    ueq = ueq * abs(A0) ** (1.0 - be1)
+                    usw = -h1 * sigma - (e0 + e1 * az1 + e2 * az2 + h2) * sgn(sigma)
+                    usw = usw * (1.0 if A0 > 0.0 else -1.0)
+                    u1 = usw + ueq
+                    u0 = A0
+                    kA = abs(A0) ** be1
+                    w = abs(sigma) * az2 ** (be1 - 1.0) * kA
+                    e0, e1, e2 = e0 + h * mu0 * w, e1 + h * mu1 * w * az1, e2 + h * mu2 * abs(sigma) * az2 ** be1 * kA
+                else:
+                    u0 = -c0 * (abs(x0) ** al1 * sgn(x0)) - c1 * (abs(x0) ** al2 * sgn(x0)) - c2 * sgn(x0)
+                    u1 = -K2 * sgn(x2)
+                k1 = u1 + da1[k]
+                k2 = u1 + dm1[k]
+                h6 = h / 6.0
+                y0 = x0 + h6 * (6.0 * u0 + da0[k] + 4.0 * dm0[k] + db0[k])
+                y1 = x1 + h6 * u0 * (6.0 * x2 + h * (k1 + 2.0 * k2))
+                y2 = x2 + h6 * (k1 + 4.0 * k2 + u1 + db1[k])
+                if not (abs(y0) <= lim and abs(y1) <= lim and abs(y2) <= z2_max):
+                    rows[i] = k + 1
+                    break
+                x0, x1, x2 = y0, y1, y2
+            out[0, i], out[1, i], out[2, i] = x0, x1, x2
+        return out, rows
+
+    return run
+
+
+def numba_call(fn, c, make):
+    p = make()
+    g = c.gains
+    gains = (g.A0, g.T1, g.alpha1, g.alpha2, g.c0, g.c1, g.c2, g.h1, g.h2, g.a, g.b, g.beta1, g.beta2, g.K2, g.mu0, g.mu1,
+             g.mu2)
+    assert g.boundary_layer == 0.0 and (g.d0_hat0, g.d1_hat0, g.d2_hat0) == (0.0, 0.0, 0.0)
+    z = p.reset()
+    d = [np.ascontiguousarray(a) for pair in (p.D_at, p.D_mid, p.D_end) for a in pair]
+    return fn(z[0], z[1], z[2], *d, BATCH_STEPS, BATCH_DT, gains, p.z2_max, p.state_limit)
+
+
+def batch_rows(reps):
+    c, make, initial = batch_setup()
+    fn = numba_loop()
+    if fn is not None:
+        numba_call(fn, c, make)  # compile
+    times = {"numpy": [], "metrics": [], "numba": []}
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        z_np, rows_np = numpy_batch(c, make)
+        times["numpy"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        metrics_batch(initial)
+        times["metrics"].append(time.perf_counter() - t0)
+        if fn is not None:
+            t0 = time.perf_counter()
+            z_nb, rows_nb = numba_call(fn, c, make)
+            times["numba"].append(time.perf_counter() - t0)
+    steps = BATCH * BATCH_STEPS
+    out = {"members": BATCH, "steps": BATCH_STEPS, "control_dt": BATCH_DT, "state_steps": steps, "times": times}
+    for k, v in times.items():
+        if v:
+            out[f"{k}_s"] = min(v)
+            out[f"{k}_state_steps_per_s"] = steps / min(v)
+    if fn is not None:
+        ok = rows_np == BATCH_STEPS
+        out["members_failed"] = int((~ok).sum())
+        out["rows_equal"] = bool(np.array_equal(rows_np, rows_nb))
+        out["max_abs_dz_final"] = float(max(np.max(np.abs(np.asarray(a)[ok] - b[ok])) for a, b in zip(z_np, z_nb)))
+        out["numpy_over_numba"] = out["numba_s"] / out["numpy_s"]
+        out["metrics_over_numba"] = out["numba_s"] / out["metrics_s"]
+    return out
+
+
+# --- profile ----------------------------------------------------------------------------------------
+def profile():
+    scn = scenario.load(bundled_scenarios()[DRIVE[0]], ["plant=mujoco", "duration=12", "control_dt=0.001", *DRIVE[1]])
+    plant = runner.make_mujoco_plant(scn)
+    pr = cProfile.Profile()
+    pr.enable()
+    runner.run_mujoco(scn, plant)
+    pr.disable()
+    print("== cProfile: one 12 s MuJoCo run at 1 physics step per control step (run_mujoco, build excluded)")
+    pstats.Stats(pr).sort_stats("tottime").print_stats(18)
+    c, make, _ = batch_setup()
+    pr = cProfile.Profile()
+    pr.enable()
+    numpy_batch(c, make)
+    pr.disable()
+    print("== cProfile: the batched ideal loop (1,000 members, 6,000 steps)")
+    pstats.Stats(pr).sort_stats("tottime").print_stats(18)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--label", default="after", help="names this measurement in the results file (e.g. before)")
+    ap.add_argument("--profile", action="store_true", help="print cProfile tables instead of measuring")
+    ap.add_argument("--only", choices=("e2e", "batch"), help="measure one comparison only")
+    args = ap.parse_args()
+    if args.profile:
+        profile()
+        return 0
+    t_start = time.perf_counter()
+    res = {"label": args.label, "reps": args.reps}
+    if args.only != "batch":
+        res["end_to_end"] = end_to_end_rows(args.reps)
+    if args.only != "e2e":
+        res["batched_ideal"] = batch_rows(args.reps)
+    res.update({"wall_s": time.perf_counter() - t_start, "cpus": os.cpu_count(), "versions": versions(),
+                "command": "python benchmarks/single_run_speed.py" + (f" --label {args.label}" if args.label != "after" else "")
+                + (f" --reps {args.reps}" if args.reps != 3 else "") + (f" --only {args.only}" if args.only else ""),
+                "run_at": datetime.now(timezone.utc).isoformat(timespec="seconds")})
+    print(f"{'scenario':<24} {'ctrl_dt':>7} {'phys/ctrl':>9} {'rows':>6} {'failed at':>9} {'drive':>5} {'raw [s]':>7} "
+          f"{'run [s]':>7} {'raw/run':>7} {'target':>6}")
+    for r in res.get("end_to_end", []):
+        fa = "-" if r["failed_at"] is None else f"{r['failed_at']:.2f}"
+        tg = "-" if r["target"] is None else f"{r['target']:.1f}"
+        print(f"{r['scenario']:<24} {r['control_dt']:>7g} {r['physics_steps_per_control']:>9d} {r['rows']:>6d} {fa:>9} "
+              f"{r['driving_share']:>5.2f} {r['raw_s']:>7.3f} {r['run_s']:>7.3f} {r['ratio']:>7.3f} {tg:>6}")
+    b = res.get("batched_ideal")
+    if b:
+        print(f"batched ideal, {b['members']} members x {b['steps']} steps:")
+        for k in ("numpy", "metrics", "numba"):
+            if f"{k}_s" in b:
+                print(f"  {k:<8} {b[k + '_s']:.3f} s  {b[k + '_state_steps_per_s'] / 1e6:.2f} M state-steps/s")
+        if "numpy_over_numba" in b:
+            print(f"  numpy loop / numba: {b['numpy_over_numba']:.3f}; with metrics / numba: {b['metrics_over_numba']:.3f}; "
+                  f"max |dz| final {b['max_abs_dz_final']:.3g}, rows equal {b['rows_equal']}, failed {b['members_failed']}")
+    old = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"runs": []}
+    old["runs"] = [r for r in old["runs"] if r["label"] != args.label] + [res]
+    RESULTS.write_text(json.dumps(old, indent=1) + "\n")
+    print(f"wrote {RESULTS.relative_to(ROOT)} ({res['wall_s']:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
