@@ -18,6 +18,7 @@ import numpy as np
 
 from . import progress
 from .controllers.base import Controller
+from .mathops import SCALAR
 from .plants.base import Failure, Plant, RunFailure
 
 
@@ -109,7 +110,12 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
     mem = controller.initial_memory()
     rows: list[tuple] = []
     append = rows.append
-    step_c = controller.step
+    if type(controller).step is Controller.step:  # the default scalar path: the law itself, one call less per step
+        law = controller.law
+    else:  # a controller with its own scalar step
+
+        def law(t, z0, z1, z2, mem, dt, ops, step=controller.step):
+            return step(t, (z0, z1, z2), mem, dt)
     step_p = plant.step
     names = log_names(controller)
     failure = None
@@ -128,8 +134,9 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
             stop = min(start + block, n_steps)
             for k in range(start, stop):
                 t = k * dt
-                u0, u1, mem_next, sig = step_c(t, z, mem, dt)
-                append((t, z[0], z[1], z[2], u0, u1, *sig, *mem))
+                z0, z1, z2 = z
+                u0, u1, mem_next, sig = law(t, z0, z1, z2, mem, dt, SCALAR)
+                append((t, z0, z1, z2, u0, u1, *sig, *mem))
                 z = step_p(k, u0, u1)
                 if feed is not None:
                     z = feed(z)
@@ -230,13 +237,14 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     k0 = 0
     k = -1
     tick = progress.ticker()  # an active progress display: told each block's simulated time
+    none_left = B == 0
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
             u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
-            if np.ndim(u0) == 0:  # a constant input (e.g. A0 before T1) for every member
+            if not isinstance(u0, np.ndarray):  # a constant input (e.g. A0 before T1) for every member
                 u0 = np.full(B, u0)
-            if np.ndim(u1) == 0:
+            if not isinstance(u1, np.ndarray):
                 u1 = np.full(B, u1)
             j = k - k0
             row = buf[j]
@@ -266,13 +274,14 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
                 # the plant parks a failed member at the origin; restart its memory too, so it
                 # stays finite and ignored without masking every later step
                 mem_next = tuple(np.where(failed_now, m0, mn) for m0, mn in zip(mem0, mem_next))
+                none_left = not alive.any()  # (alive changes only here)
             mem = mem_next
             if j == block_rows - 1:
                 flush(k0, buf[: j + 1], alive_buf[: j + 1])
                 k0 = k + 1
                 if tick is not None:
                     tick(block_rows * dt * B)
-            if not alive.any():
+            if none_left:
                 break
         if k0 <= k:  # rows k0 .. k written, not yet flushed
             flush(k0, buf[: k - k0 + 1], alive_buf[: k - k0 + 1])

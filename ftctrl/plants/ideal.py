@@ -334,6 +334,8 @@ class IdealPlantBatch(_IdealBase):
         else:  # per member, for the metrics
             self.d_bounds = [sampled_bounds(d, self.D_at[0][:, i], self.D_at[1][:, i]) for i, d in enumerate(disturbance)]
         self._ended: dict[int, tuple] = {}  # failed member -> its last good state
+        self._none_failed = np.zeros(self.batch, dtype=bool)  # step's mask when no member failed (read only)
+        self._none_failed.flags.writeable = False
         self.reset()
 
     def reset(self):
@@ -367,11 +369,18 @@ class IdealPlantBatch(_IdealBase):
         else:
             s = rk4(self.rhs, self._s, self.dt, u0, u1, da, dm, db, ARRAY)
         lim = self.state_limit
+        a0, a1 = np.abs(s[0]), np.abs(s[1])
         if self.model == "chained" or self.check_theta or self._d0_singular:
             amax = self.z2_max if self.model == "chained" else self.theta_max
-            ok = (np.abs(s[0]) <= lim) & (np.abs(s[1]) <= lim) & (np.abs(s[2]) <= amax)
+            a2 = np.abs(s[2])
+            # the common case, every member inside (a NaN fails every comparison, as below): three
+            # reductions instead of the element-wise masks
+            if a0.max() <= lim and a1.max() <= lim and a2.max() <= amax:
+                self._s = s
+                return s, self._none_failed
+            ok = (a0 <= lim) & (a1 <= lim) & (a2 <= amax)
         else:
-            ok = (np.abs(s[0]) <= lim) & (np.abs(s[1]) <= lim) & np.isfinite(s[2])
+            ok = (a0 <= lim) & (a1 <= lim) & np.isfinite(s[2])
         if ok.all():  # the common case
             failed_now = ~ok
         else:

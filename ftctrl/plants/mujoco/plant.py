@@ -201,6 +201,12 @@ class MujocoPlant(Plant):
         self._theta_fb = th
         self._z = self._feedback()
         self._fresh = True
+        # per-step constants: the mj_step call (looked up here, so a wrapped mujoco.mj_step is seen),
+        # its arguments, the warning counters of a clean run, whether a wrench is written each step
+        self._mj_step = mujoco.mj_step
+        self._mj_args = (m, d) if self._one_step else (m, d, self.n_sub)
+        self._no_warn = [0] * len(self._warn)
+        self._pushed = self._use_d or self._forces is not None
         return self._z
 
     def true_pose(self) -> tuple[float, float, float]:
@@ -254,13 +260,14 @@ class MujocoPlant(Plant):
 
     def step(self, k, u0, u1):
         self._fresh = False
+        th_fb = self._theta_fb
         if self._chained:
-            v, om = chained_to_unicycle(SCALAR, u0, u1, self._theta_fb)  # (8) inverted, at the feedback heading
+            v, om = chained_to_unicycle(SCALAR, u0, u1, th_fb)  # (8) inverted, at the feedback heading
         else:
             v, om = u0, u1
         if self._wheel_d:  # D0, D1 as wheel-velocity errors: on the set-points, not in v_cmd, omega_cmd
             d0, d1 = self._d_hold
-            wl, wr, sat = wheel_commands(SCALAR, *wheel_velocity_inputs(SCALAR, u0, u1, d0[k], d1[k], self._theta_fb,
+            wl, wr, sat = wheel_commands(SCALAR, *wheel_velocity_inputs(SCALAR, u0, u1, d0[k], d1[k], th_fb,
                                                                          self._chained, self._wheel_body), self.drive)
         else:
             wl, wr, sat = wheel_commands(SCALAR, v, om, self.drive)
@@ -274,23 +281,20 @@ class MujocoPlant(Plant):
         ctrl[self._act_r] = wr
         # the row at t_k: the pose after the last step; the sensors, which MuJoCo evaluated at
         # the start of the last physics step (at most one timestep old)
-        x, y, th = self._pose
-        self._rows.append((x, y, th, v, om, wl, wr, sat))
+        x, y, th = pose = self._pose
+        self._rows.append((*pose, v, om, wl, wr, sat))
         try:
             self._sens_log[k] = self._sens
         except IndexError:  # stepped past n_steps: grow the log
             self._sens_log = np.concatenate([self._sens_log, np.empty_like(self._sens_log)])
             self._sens_log[k] = self._sens
-        if self._use_d or self._forces is not None:
+        if self._pushed:  # a disturbance wrench or raw forces
             fx, fy, tau = self._apply_wrench(k, th)  # overwritten every control step, held over it
             extra = (*traction_ratios(fx, fy, tau, self.traction.force, self.traction.torque), *extra)
         if extra:
             self._extra_rows.append(extra)
-        if self._one_step:
-            mujoco.mj_step(self.model, self.data)  # without nstep: the cheaper call
-        else:
-            mujoco.mj_step(self.model, self.data, nstep=self.n_sub)
-        if any(self._warn.tolist()):
+        self._mj_step(*self._mj_args)  # one call for the n_sub physics steps (without nstep when 1: cheaper)
+        if self._warn.tolist() != self._no_warn:
             raise RunFailure(warning_reason(mdl.WARNINGS, self._warn.tolist()), self._state_dict())
         x, y, _, w, qx, qy, qz = self._root.tolist()
         th, up, ok = chassis_pose(SCALAR, x, y, w, qx, qy, qz, self.state_limit)
@@ -304,6 +308,12 @@ class MujocoPlant(Plant):
             ql, qr = float(q[self.geo.qadr_l]), float(q[self.geo.qadr_r])
             self._odo = odometry(SCALAR, self._odo, self._enc, ql, qr, self.geo.radius, self.geo.track)
             self._enc = (ql, qr)
+        elif self._noise is None and self._chained:  # ground truth, no noise: _feedback's common case, inline
+            self._theta_fb = th
+            if not heading_ok(th, self.theta_max):
+                raise RunFailure(singularity_reason(self.theta_max), self._state_dict())
+            self._z = z = (x, y, math.tan(th))
+            return z
         self._z = self._feedback()
         return self._z
 
