@@ -150,6 +150,34 @@ def test_batched_member_failure_is_isolated():
     assert out[1].failure.t == pytest.approx((math.tan(math.pi / 2 - 1e-3) - math.tan(1.5)) / 300.0, abs=dt)
 
 
+def test_batched_loop_stops_when_every_member_has_failed():
+    # the loop checks for survivors only when a member fails: it must still stop right there
+    calls = []
+
+    class Turn(ConstantInput):
+        def law(self, t, z0, z1, z2, memory, dt, ops):
+            calls.append(t)
+            return 0.0, 300.0 + 0.0 * z2, memory, ()
+
+    ics = [(0.0, 0.0, 1.5), (0.0, 0.0, 1.4)]
+    n, dt = 1000, 1e-2
+    out = simulate_batch(Turn(0, 0), IdealPlantBatch("chained", list(zip(*ics)), PRESETS["none"], dt, n), n)
+    assert all(not o.ok for o in out)
+    last = max(round(o.failure.t / dt) for o in out)  # failure at (k + 1) dt after step k
+    assert 1 < last < n and len(calls) == last
+
+
+def test_scalar_loop_uses_an_overridden_step():
+    # the loop calls law() directly unless a controller brings its own scalar step
+    class OwnStep(ConstantInput):
+        def step(self, t, z, memory, dt):
+            return 0.25, -0.5, memory, ()
+
+    tr = simulate(OwnStep(1.0, 1.0), IdealPlant("chained", (0.0, 0.0, 0.0), PRESETS["none"], 1e-2, 10), 10)
+    assert np.all(tr.columns["u0"] == 0.25) and np.all(tr.columns["u1"] == -0.5)
+    assert tr.final["z0"] == pytest.approx(0.025)
+
+
 def test_written_out_chained_rk4_equals_generic_rk4():
     from ftctrl.mathops import SCALAR
     from ftctrl.plants.ideal import chained_rhs, rk4, rk4_chained
