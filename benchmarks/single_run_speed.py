@@ -21,7 +21,15 @@ Two comparisons (issue 22, section 3), every pair of sides interleaved rep by re
    metrics) and ``runner.run_ideal_batch_metrics`` (metrics streamed) against a numba-compiled
    per-member loop of the same law (here, written out in this file: a reference, not a second
    definition in the package) over the same steps with the same sampled disturbance. The numba
-   loop's final states are compared with the numpy path's (``max |dz|``). Compile time excluded.
+   loop's final states are compared with the numpy path's (``max |dz|``, after 6 s and after 3 s, before the
+   switch: after T1 the sign() terms chatter and amplify rounding differences). Compile time excluded.
+
+Every comparison is also given in CPU time (``time.process_time``: on a busy machine the wall
+clock also counts the waits for a core), and the end-to-end one as the median of the per-rep
+ratios (raw and run measured back to back) beside the ratio of the best times.
+
+A "before" is measured by running this file from the older checkout (it imports the ftctrl beside
+it) with ``--label before --results`` this checkout's results file.
 
 Run: ``.venv/bin/python benchmarks/single_run_speed.py [--reps 3] [--label before] [--profile]``
 (numba optional: ``pip install numba``). Prints a table and writes
@@ -39,6 +47,7 @@ import json
 import math
 import os
 import pstats
+import statistics
 import sys
 import tempfile
 import time
@@ -76,12 +85,11 @@ def e2e(name, extra, dt, out):
     argv = ["run", name, "--plant", "mujoco", "--out", out, "--quiet", "--overwrite"]
     for s in _sets(name, extra, dt):
         argv += ["--set", s]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
         code = cli.main(argv)
-    wall = time.perf_counter() - t0
-    summary = json.loads((Path(out) / "summary.json").read_text())
-    return wall, code, summary
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return wall, cpu, code
 
 
 def run_facts(name, extra, dt):
@@ -105,25 +113,28 @@ def raw_mj_step(model, ctrl, n):
     mujoco.mj_step(model, d, nstep=int(round(0.5 / model.opt.timestep)))  # settle on the wheels
     d.ctrl[:2] = ctrl
     step = mujoco.mj_step
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(n):
         step(model, d)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def end_to_end_rows(reps):
     rows = []
     cases = [(DRIVE, dt, n) for dt, n in RATIOS] + [(PAPER, dt, n) for dt, n in RATIOS]
     facts = {c: run_facts(c[0][0], c[0][1], c[1]) for c in cases}
-    times = {c: {"raw": [], "run": []} for c in cases}
+    times = {c: {"raw": [], "run": [], "raw_cpu": [], "run_cpu": []} for c in cases}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(reps):
             for c in cases:  # interleaved: raw, run, raw, run ...
                 (name, extra), dt, n_sub = c
                 f = facts[c]
-                times[c]["raw"].append(raw_mj_step(f["model"], f["ctrl"], f["rows"] * f["n_sub"]))
-                wall, code, _ = e2e(name, extra, dt, os.path.join(tmp, "o"))
+                wall, cpu = raw_mj_step(f["model"], f["ctrl"], f["rows"] * f["n_sub"])
+                times[c]["raw"].append(wall)
+                times[c]["raw_cpu"].append(cpu)
+                wall, cpu, code = e2e(name, extra, dt, os.path.join(tmp, "o"))
                 times[c]["run"].append(wall)
+                times[c]["run_cpu"].append(cpu)
                 f["exit"] = code
     for c in cases:
         (name, extra), dt, n_sub = c
@@ -132,7 +143,10 @@ def end_to_end_rows(reps):
         rows.append({"scenario": name, "sets": _sets(name, extra, dt), "control_dt": dt, "physics_steps_per_control": n_sub,
                      "rows": f["rows"], "failed_at": f["failed_at"], "exit": f["exit"], "driving_share": f["driving_share"],
                      "raw_ctrl": list(f["ctrl"]), "raw_s": raw, "run_s": run, "ratio": raw / run,
-                     "target": TARGETS[n_sub] if (name, extra) == DRIVE else None, "raw_all": t["raw"], "run_all": t["run"]})
+                     "ratio_cpu": min(t["raw_cpu"]) / min(t["run_cpu"]),
+                     "ratio_paired_median": statistics.median(a / b for a, b in zip(t["raw"], t["run"])),
+                     "target": TARGETS[n_sub] if (name, extra) == DRIVE else None, "raw_all": t["raw"], "run_all": t["run"],
+                     "raw_cpu_all": t["raw_cpu"], "run_cpu_all": t["run_cpu"]})
     return rows
 
 
@@ -235,19 +249,23 @@ def batch_rows(reps):
     if fn is not None:
         numba_call(fn, c, make)  # compile
     times = {"numpy": [], "metrics": [], "numba": []}
+    cpu = {k: [] for k in times}
+
+    def timed(key, fn_, *args):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn_(*args)
+        times[key].append(time.perf_counter() - t0)
+        cpu[key].append(time.process_time() - c0)
+        return out
+
     for _ in range(reps):
-        t0 = time.perf_counter()
-        z_np, rows_np = numpy_batch(c, make)
-        times["numpy"].append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        metrics_batch(initial)
-        times["metrics"].append(time.perf_counter() - t0)
+        z_np, rows_np = timed("numpy", numpy_batch, c, make)
+        timed("metrics", metrics_batch, initial)
         if fn is not None:
-            t0 = time.perf_counter()
-            z_nb, rows_nb = numba_call(fn, c, make)
-            times["numba"].append(time.perf_counter() - t0)
+            z_nb, rows_nb = timed("numba", numba_call, fn, c, make)
     steps = BATCH * BATCH_STEPS
-    out = {"members": BATCH, "steps": BATCH_STEPS, "control_dt": BATCH_DT, "state_steps": steps, "times": times}
+    out = {"members": BATCH, "steps": BATCH_STEPS, "control_dt": BATCH_DT, "state_steps": steps, "times": times,
+           "cpu_times": cpu}
     for k, v in times.items():
         if v:
             out[f"{k}_s"] = min(v)
@@ -258,7 +276,17 @@ def batch_rows(reps):
         out["rows_equal"] = bool(np.array_equal(rows_np, rows_nb))
         out["max_abs_dz_final"] = float(max(np.max(np.abs(np.asarray(a)[ok] - b[ok])) for a, b in zip(z_np, z_nb)))
         out["numpy_over_numba"] = out["numba_s"] / out["numpy_s"]
+        # the same law before the switch (3 s < T1 = 4 s), where no sign() chattering amplifies rounding
+        global BATCH_STEPS
+        full, BATCH_STEPS = BATCH_STEPS, 3000
+        try:
+            (za, _), (zb, _) = numpy_batch(c, make), numba_call(fn, c, make)
+        finally:
+            BATCH_STEPS = full
+        out["max_abs_dz_at_3s"] = float(max(np.max(np.abs(np.asarray(a) - b)) for a, b in zip(za, zb)))
         out["metrics_over_numba"] = out["numba_s"] / out["metrics_s"]
+        out["numpy_over_numba_cpu"] = min(cpu["numba"]) / min(cpu["numpy"])
+        out["metrics_over_numba_cpu"] = min(cpu["numba"]) / min(cpu["metrics"])
     return out
 
 
@@ -284,6 +312,7 @@ def profile():
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--results", type=Path, default=RESULTS, help="the results file (default: %(default)s)")
     ap.add_argument("--label", default="after", help="names this measurement in the results file (e.g. before)")
     ap.add_argument("--profile", action="store_true", help="print cProfile tables instead of measuring")
     ap.add_argument("--only", choices=("e2e", "batch"), help="measure one comparison only")
@@ -302,12 +331,13 @@ def main() -> int:
                 + (f" --reps {args.reps}" if args.reps != 3 else "") + (f" --only {args.only}" if args.only else ""),
                 "run_at": datetime.now(timezone.utc).isoformat(timespec="seconds")})
     print(f"{'scenario':<24} {'ctrl_dt':>7} {'phys/ctrl':>9} {'rows':>6} {'failed at':>9} {'drive':>5} {'raw [s]':>7} "
-          f"{'run [s]':>7} {'raw/run':>7} {'target':>6}")
+          f"{'run [s]':>7} {'raw/run':>7} {'cpu':>6} {'paired':>6} {'target':>6}")
     for r in res.get("end_to_end", []):
         fa = "-" if r["failed_at"] is None else f"{r['failed_at']:.2f}"
         tg = "-" if r["target"] is None else f"{r['target']:.1f}"
         print(f"{r['scenario']:<24} {r['control_dt']:>7g} {r['physics_steps_per_control']:>9d} {r['rows']:>6d} {fa:>9} "
-              f"{r['driving_share']:>5.2f} {r['raw_s']:>7.3f} {r['run_s']:>7.3f} {r['ratio']:>7.3f} {tg:>6}")
+              f"{r['driving_share']:>5.2f} {r['raw_s']:>7.3f} {r['run_s']:>7.3f} {r['ratio']:>7.3f} {r['ratio_cpu']:>6.3f} "
+              f"{r['ratio_paired_median']:>6.3f} {tg:>6}")
     b = res.get("batched_ideal")
     if b:
         print(f"batched ideal, {b['members']} members x {b['steps']} steps:")
@@ -316,11 +346,14 @@ def main() -> int:
                 print(f"  {k:<8} {b[k + '_s']:.3f} s  {b[k + '_state_steps_per_s'] / 1e6:.2f} M state-steps/s")
         if "numpy_over_numba" in b:
             print(f"  numpy loop / numba: {b['numpy_over_numba']:.3f}; with metrics / numba: {b['metrics_over_numba']:.3f}; "
-                  f"max |dz| final {b['max_abs_dz_final']:.3g}, rows equal {b['rows_equal']}, failed {b['members_failed']}")
-    old = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"runs": []}
+                  f"max |dz| final {b['max_abs_dz_final']:.3g} (at 3 s, before T1: {b['max_abs_dz_at_3s']:.3g}), rows equal "
+                  f"{b['rows_equal']}, failed {b['members_failed']}")
+            print(f"  in CPU time: numpy loop / numba {b['numpy_over_numba_cpu']:.3f}; with metrics / numba "
+                  f"{b['metrics_over_numba_cpu']:.3f}")
+    old = json.loads(args.results.read_text()) if args.results.exists() else {"runs": []}
     old["runs"] = [r for r in old["runs"] if r["label"] != args.label] + [res]
-    RESULTS.write_text(json.dumps(old, indent=1) + "\n")
-    print(f"wrote {RESULTS.relative_to(ROOT)} ({res['wall_s']:.0f} s)")
+    args.results.write_text(json.dumps(old, indent=1) + "\n")
+    print(f"wrote {args.results} ({res['wall_s']:.0f} s)")
     return 0
 
 

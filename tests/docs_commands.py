@@ -368,6 +368,7 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/e2e_before_after.py [--baseline OTHER/.venv/bin/python]": _bench(
         "--baseline takes another checkout's interpreter"),
     ".venv/bin/python benchmarks/rerun_cost.py [--quick] [--print-only]": _bench(),
+    ".venv/bin/python benchmarks/single_run_speed.py [--reps 3] [--label before] [--profile]": _bench(),
     ".venv/bin/python benchmarks/ownership.py [--repeats N] [--print-only]": _bench(),
     ".venv/bin/python benchmarks/bench_suite.py [--controller NAME/PRESET] [--workers 2]": _bench(),
     ".venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--text-only]": _bench(),

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 from array import array
-from itertools import chain
 
 import mujoco
 import numpy as np
@@ -193,7 +192,7 @@ class MujocoPlant(Plant):
         self._enc = (float(d.qpos[self.geo.qadr_l]), float(d.qpos[self.geo.qadr_r]))
         # the log, one row per step: x, y, theta, v_cmd, omega_cmd, wheel_cmd_l, wheel_cmd_r,
         # saturated (floats, appended), and the measurement sensors (rows of a preallocated array)
-        self._rows: list[tuple] = []
+        self._rows = array("d")  # 8 floats a row, flat: no tuple and float objects kept per step
         self._extra_rows: list[tuple] = []  # the extra_columns of each row
         self._prev_cmd = (0.0, 0.0)  # the wheel set-points of the step before (the rate limit's reference)
         self._sens_log = np.empty((max(self.n_steps, 1), self._sens.shape[0]))
@@ -282,7 +281,7 @@ class MujocoPlant(Plant):
         # the row at t_k: the pose after the last step; the sensors, which MuJoCo evaluated at
         # the start of the last physics step (at most one timestep old)
         x, y, th = pose = self._pose
-        self._rows.append((*pose, v, om, wl, wr, sat))
+        self._rows.extend((*pose, v, om, wl, wr, sat))
         try:
             self._sens_log[k] = self._sens
         except IndexError:  # stepped past n_steps: grow the log
@@ -318,8 +317,7 @@ class MujocoPlant(Plant):
         return self._z
 
     def columns(self, z, start, stop):
-        part = self._rows[start:stop]
-        rows = np.fromiter(chain.from_iterable(part), float, 8 * len(part)).reshape(-1, 8)  # faster than np.array
+        rows = np.array(self._rows[8 * start : 8 * stop], dtype=float).reshape(-1, 8)  # (a copy: the log grows on)
         s = self._sens_log[start : start + rows.shape[0]][:, self.sensor_offsets]
         lat, long_l, long_r = slips(s[:, VX], s[:, VY], s[:, GZ], s[:, VEL_L], s[:, VEL_R], self.geo.radius,
                                     self.geo.track)
