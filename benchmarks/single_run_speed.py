@@ -244,6 +244,7 @@ def numba_call(fn, c, make):
 
 
 def batch_rows(reps):
+    global BATCH_STEPS  # set to 3,000 for the agreement check before T1, then back
     c, make, initial = batch_setup()
     fn = numba_loop()
     if fn is not None:
@@ -277,7 +278,6 @@ def batch_rows(reps):
         out["max_abs_dz_final"] = float(max(np.max(np.abs(np.asarray(a)[ok] - b[ok])) for a, b in zip(z_np, z_nb)))
         out["numpy_over_numba"] = out["numba_s"] / out["numpy_s"]
         # the same law before the switch (3 s < T1 = 4 s), where no sign() chattering amplifies rounding
-        global BATCH_STEPS
         full, BATCH_STEPS = BATCH_STEPS, 3000
         try:
             (za, _), (zb, _) = numpy_batch(c, make), numba_call(fn, c, make)
