@@ -130,8 +130,8 @@ def test_run_on_a_terminal_shows_progress_with_eta_and_results_stay_on_stdout(tm
 
 
 def test_quiet_on_a_terminal_writes_nothing_to_stderr(tmp_path):
-    # 1 s of the 12 s case: the bar draws at its first update, so a short run shows the same property
-    for args in (["run", "paper_case1_anftsmc", "--set", "duration=1", "--quiet", "--out", "o"],
+    # 5 s of the 12 s case (past T1 = 4 s): the bar draws at its first update, so a shorter run shows the same property
+    for args in (["run", "paper_case1_anftsmc", "--set", "duration=5", "--quiet", "--out", "o"],
                  ["--quiet", "run", "minimal", "--out", "o2"]):
         code, out, err = under_pty(args, tmp_path)
         assert code == 0 and err == b"", err
@@ -139,7 +139,7 @@ def test_quiet_on_a_terminal_writes_nothing_to_stderr(tmp_path):
 
 
 def test_not_a_terminal_no_carriage_returns(tmp_path):
-    proc = ftctrl(["run", "paper_case1_anftsmc", "--set", "duration=1", "--out", "o"], tmp_path)
+    proc = ftctrl(["run", "paper_case1_anftsmc", "--set", "duration=5", "--out", "o"], tmp_path)
     assert proc.returncode == 0 and proc.stderr == ""
     (tmp_path / "s.yaml").write_text(SMALL_SWEEP)
     proc = ftctrl(["sweep", "s.yaml", "--out", "so"], tmp_path)
