@@ -39,7 +39,7 @@ TOP = 5
 TEST_ENTRIES = ("anftsmc/bench_tuned", "anftsmc/physics")
 # Presets added since the committed record was generated (the next full run puts them on the board;
 # tests/test_bench_board.py allows only these to be missing). Empty this after regenerating.
-PENDING = ("anftsmc/bench_tuned",)
+PENDING: tuple[str, ...] = ()
 
 
 def entries() -> list[str]:
