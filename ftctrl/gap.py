@@ -255,9 +255,9 @@ def _flatten(data: Any, prefix: str = "") -> dict:
     return {prefix: data}
 
 
-def _relevant(scn, plant: str) -> dict:
-    """The scenario's keys that can change a run on ``plant`` (flattened): the labels and the other
-    plant's section left out, ``plant`` the rung's plant."""
+def _on_plant(scn, plant: str) -> dict:
+    """The scenario's data as a run on ``plant`` reads it: the labels and the other plants' sections
+    left out, ``plant`` the rung's plant."""
     data = scn.to_dict()
     for k in LABEL_KEYS:
         data.pop(k, None)
@@ -265,6 +265,13 @@ def _relevant(scn, plant: str) -> dict:
         if p != plant:
             data.pop(section, None)
     data["plant"] = plant
+    return data
+
+
+def _relevant(scn, plant: str) -> dict:
+    """The scenario's keys that can change a run on ``plant`` (flattened): the labels and the other
+    plant's section left out, ``plant`` the rung's plant."""
+    data = _on_plant(scn, plant)
     if plant == "ideal":  # with the defaults its plain form leaves out (an inactive actuator, the (9) reading)
         i = scn.ideal
         data["ideal"] = {"model": i.model, "disturbance_reading": i.disturbance_reading,
@@ -424,13 +431,7 @@ def run_identity(scn, plant: str) -> str:
     seed where there is no noise. First 16 hex digits of SHA-256, as :meth:`Scenario.hash`."""
     import hashlib
 
-    data = scn.to_dict()
-    for k in LABEL_KEYS:
-        data.pop(k, None)
-    for p, section in _plant_sections().items():
-        if p != plant:
-            data.pop(section, None)
-    data["plant"] = plant
+    data = _on_plant(scn, plant)
     if plant == "mujoco":
         m = data["mujoco"]
         if m.get("disturbance_mapping") == "none":
