@@ -11,7 +11,7 @@ from typing import Any
 import yaml
 
 from . import limits as limits_mod
-from .config import ConfigError
+from .config import ConfigError, convert
 
 
 class _Loader(yaml.SafeLoader):
@@ -111,3 +111,16 @@ def parse_text(text: str, source: str) -> Any:
         raise ConfigError(where, f"valid YAML ({problem})", source=source) from None
     except RecursionError:
         raise ConfigError("", "!is nested too deeply to parse", source=source) from None
+
+
+def read_typed(path: str | Path, cls: type, limits: limits_mod.Limits, what: str) -> tuple[Any, dict]:
+    """A YAML file (:func:`read_yaml`) whose top level is a mapping: (the typed config ``cls`` of
+    it, the mapping itself); every error names the file."""
+    source = str(path)
+    data = read_yaml(path, limits, what=what)
+    if not isinstance(data, dict):
+        raise ConfigError("", "a mapping at the top level", data, source=source)
+    try:
+        return convert(cls, data), data
+    except ConfigError as err:
+        raise err.with_source(source) from None

@@ -38,8 +38,9 @@ from typing import Any
 
 from .. import limits as limits_mod
 from .. import scenario as scenario_mod
-from ..config import ConfigError, convert, param
+from ..config import ConfigError, param
 from ..sweep import Distribution
+from ..yamlio import read_typed
 
 SUITES_DIR = Path(__file__).resolve().parents[1] / "suites"
 
@@ -169,13 +170,7 @@ def load(arg: str | None = None, limits: limits_mod.Limits = limits_mod.DEFAULT)
     source = str(path)
     if not path.is_file():
         raise ConfigError("", "an existing suite file", str(path), source="--suite")
-    data = scenario_mod.read_yaml(path, limits, what="suite")
-    if not isinstance(data, dict):
-        raise ConfigError("", "a mapping at the top level", data, source=source)
-    try:
-        spec = convert(SuiteSpec, data)
-    except ConfigError as err:
-        raise err.with_source(source) from None
+    spec, _ = read_typed(path, SuiteSpec, limits, "suite")
     bases = {}
     for i, task in enumerate(spec.tasks):
         steps = task.horizon / spec.control_dt  # checked here, before any output is claimed

@@ -13,8 +13,9 @@ from typing import Any
 
 from .. import limits as limits_mod
 from .. import scenario as scenario_mod
-from ..config import ConfigError, convert, param
+from ..config import ConfigError, param
 from ..scenario import PlantList
+from ..yamlio import read_typed
 from .axes import Axis
 
 
@@ -105,13 +106,7 @@ def load(path: str | Path, limits: limits_mod.Limits = limits_mod.DEFAULT) -> Sw
 
     path = Path(path)
     source = str(path)
-    data = scenario_mod.read_yaml(path, limits, what="sweep")
-    if not isinstance(data, dict):
-        raise ConfigError("", "a mapping at the top level", data, source=source)
-    try:
-        spec = convert(SweepSpec, data)
-    except ConfigError as err:
-        raise err.with_source(source) from None
+    spec, data = read_typed(path, SweepSpec, limits, "sweep")
     name, common, batch, timeseries = spec.name, dict(spec.set), spec.batch, spec.timeseries
     plant = spec.plant._to_mapping() if spec.plant is not None else None
     base = spec.base
