@@ -61,14 +61,21 @@ def findings(record: dict, bench: dict) -> list[str]:
     n_ic = len(R.labels)
     out = [f"From `ftctrl report paper` ({REPORT_LINK}, {n_ic} initial conditions per case, and a gain-sensitivity "
            f"sweep of {s['n_runs']} runs) and the benchmarks ([docs/benchmarks.md](docs/benchmarks.md)):", ""]
+    out += [_stall_text(R), _fixed_time_text(bench["fixed_time"]), _defoort_text(R, claims), _chatter_text(R)]
+    out += _singular_text(R)
+    out += [_tuned_text(R), _claims_text(claims), _sensitivity_text(s), _thresholds_text(R), _robot_text(bench)]
+    return out
 
-    # ANFTSMC from the report's initial conditions, and why it stalls
+
+def _stall_text(R: Results) -> str:
+    """ANFTSMC from the report's initial conditions, and why it stalls."""
+    n_ic = len(R.labels)
     ok = _settled_labels(R, "anftsmc")
     everywhere = [lab for lab in R.labels if all(lab in ok[c] for c in CASES)]
     times = [R.run(c, "anftsmc", lab).metrics["settling_time"] for c in CASES for lab in ok[c]]
     z_t1 = [R.run(c, "anftsmc", lab).metrics.get("z12_at_T1") for c in CASES for lab in R.labels if lab not in ok[c]]
     st = R.main["stall"]
-    out.append(
+    return (
         f"- ANFTSMC with the printed gains settles from {len(everywhere)} of the {n_ic} initial conditions in every case "
         f"({', '.join(everywhere) or 'none'}; {_span(times)} s, Tables M1-M3). From the others Z1 or Z2 is still up to "
         f"{fmt(max(z for z in z_t1 if z is not None), 3)} from zero at T1 (claim 4) and is never corrected after it: with "
@@ -76,15 +83,17 @@ def findings(record: dict, bench: dict) -> list[str]:
         f"{st['label']}: measured Z2 = {st['z2_measured']:.4f}, predicted {st['z2_predicted']:.4f}, Table S), and the "
         "reaching phase stalls.")
 
-    # the fixed-time benchmark (case 1, 1,000 runs)
-    ft = bench["fixed_time"]
+
+def _fixed_time_text(ft: dict) -> str:
+    """The fixed-time benchmark (case 1, 1,000 runs): ANFTSMC's sentences, then Defoort's."""
+    text = ""
     for ctrl, name in (("anftsmc", "ANFTSMC"), ("defoort2016", "Defoort")):
         rows = [r for r in ft["rows"] if r["controller"] == ctrl]
         per = ", ".join(str(r["settled"]) for r in rows)
         small = rows[0]
         last = rows[-1]
         if ctrl == "anftsmc":
-            out.append(
+            text = (
                 f"- Over four decades of initial magnitude ({ft['n_runs']} runs of case 1, "
                 "[docs/benchmarks.md](docs/benchmarks.md#the-fixed-time-test), `benchmarks/results/fixed_time.json`) the "
                 f"fixed-time claim holds at no radius for either printed law. {name} settles in {per} of "
@@ -95,10 +104,13 @@ def findings(record: dict, bench: dict) -> list[str]:
         else:
             settles = ("settles in no run at any radius" if not any(r["settled"] for r in rows)
                        else f"settles in {per} runs per radius")
-            out[-1] += (f" {name} {settles} ({last['failed']} of {last['runs']} fail at r = "
-                        f"{fmt(last['radius [m]'], 3)} m).")
+            text += (f" {name} {settles} ({last['failed']} of {last['runs']} fail at r = "
+                     f"{fmt(last['radius [m]'], 3)} m).")
+    return text
 
-    # Defoort: at zero by T1, settles in case 2 only
+
+def _defoort_text(R: Results, claims: list) -> str:
+    """Defoort: at zero by T1, settles in case 2 only."""
     dz = [R.run(c, "defoort", lab).metrics.get("z12_at_T1") for c in CASES for lab in R.labels]
     d_ok = _settled_labels(R, "defoort")
     d_done = {c: [lab for lab in R.labels if R.run(c, "defoort", lab).status == "ok"] for c in CASES}
@@ -106,29 +118,36 @@ def findings(record: dict, bench: dict) -> list[str]:
     d1 = {c: R.run(c, "defoort", R.labels[0]).metrics.get("d1_bar") for c in CASES}
     parts = [f"case {c}: {len(d_ok[c])} of {len(d_done[c])} completed runs" + (f" ({_span(d_times[c])} s)" if d_times[c]
                                                                              else "") for c in CASES]
-    out.append(
+    return (
         f"- Defoort et al. as printed has Z1 = Z2 = 0 at T1 in {sum(1 for z in dz if z is not None and z <= R.tol)} of "
         f"{len(dz)} runs (Tables M1-M3) and settles in {'; '.join(parts)}: its post-switch gain v_i = 0.3 against "
         f"sup|D1| = {', '.join(fmt(d1[c]) for c in CASES)} in cases 1, 2, 3 (claim 10, which {claims[9].verdict}).")
 
-    # chattering
+
+def _chatter_text(R: Results) -> str:
+    """Chattering."""
     rates = [R.run(c, "anftsmc", lab).u1_sign_changes_per_s for c in CASES for lab in R.labels
              if R.run(c, "anftsmc", lab).status == "ok"]
     bl = [R.run(c, "anftsmc_bl", R.labels[0]).u1_sign_changes_per_s for c in CASES]
-    out.append(
+    return (
         f"- Both laws chatter at the sample rate after T1 (sign terms in (10), (41), (45), (46)): ANFTSMC's u1 changes "
         f"sign {_span(rates, lambda v: f'{v:.0f}')} times per second in its completed runs (claim 5); the "
         f"`boundary_layer` preset {_span(bl, lambda v: f'{v:.0f}')} times per second.")
 
-    # the singular start
+
+def _singular_text(R: Results) -> list[str]:
+    """The singular start (no line when every run completes)."""
     failed = [(k, R.run(*k)) for k in R.keys() if R.run(*k).status != "ok" and not k[1].endswith("_tuned")]
     if failed:
         labels = sorted({k[2] for k, _ in failed})
         t_max = max(r.failure["t"] for _, r in failed)
-        out.append(f"- From {', '.join(labels)} both laws turn the robot into the tan(theta) singularity within "
-                   f"{t_max * 1000:.1f} ms (a failed run, reported with time and state; Table F).")
+        return [f"- From {', '.join(labels)} both laws turn the robot into the tan(theta) singularity within "
+                   f"{t_max * 1000:.1f} ms (a failed run, reported with time and state; Table F)."]
+    return []
 
-    # the tuned presets
+
+def _tuned_text(R: Results) -> str:
+    """The tuned presets."""
     tuned_t, tuned_bad = [], set()
     for c in CASES:
         for key in ("anftsmc_tuned", "defoort_tuned"):
@@ -139,10 +158,12 @@ def findings(record: dict, bench: dict) -> list[str]:
                     tuned_bad.add(lab)
                 else:
                     tuned_t.append(t)
-    out.append(f"- Separately named `tuned` presets (not the paper's values, reasons in the code) settle from every start "
+    return (f"- Separately named `tuned` presets (not the paper's values, reasons in the code) settle from every start "
                f"but {', '.join(sorted(tuned_bad)) or 'none'} in {_span(tuned_t)} s (Table T).")
 
-    # the claims
+
+def _claims_text(claims: list) -> str:
+    """The claims."""
     hold = [i + 1 for i, c in enumerate(claims) if c.verdict.split(";")[0] == "holds"]
     part = [f"claim {i + 1} {c.verdict.split(';')[0]}" for i, c in enumerate(claims) if c.verdict.startswith("holds in")]
     rest = [(c.passed / c.total, i + 1, c) for i, c in enumerate(claims)
@@ -154,9 +175,11 @@ def findings(record: dict, bench: dict) -> list[str]:
         share, number, c = max(rest, key=lambda x: (x[0], -x[1]))
         text += (f"; of those that do not hold, the nearest is claim {number} ({c.statement.rstrip('.')}): "
                  f"{c.verdict.split('; ', 1)[1]}")
-    out.append(text + ".")
+    return text + "."
 
-    # the sensitivity study
+
+def _sensitivity_text(s: dict) -> str:
+    """The sensitivity study."""
     best = []
     for g in s["gains"]:
         if g["controller"] == sens.ANFTSMC:
@@ -168,15 +191,16 @@ def findings(record: dict, bench: dict) -> list[str]:
     printed = sens.share(sens._printed_entry(s["gains"][0])["cases"])
     m = s["map"]
     mbest = max((c for row in m["cells"] for c in row), key=lambda c: sens.share(c["cases"])[0])
-    out.append(
+    return (
         f"- Gain sensitivity (each printed gain alone over 0.1x-10x, the fixed-time test in all three cases at each "
         f"value, {REPORT_LINK}): {sens.verdict_text(s)} The single changes that let the most runs settle are "
         + ", ".join(t for _, t in best[:3]) + f", against {sens._pct(*printed)} at the printed gains (Table GA); "
         f"{m['gains'][0]} and {m['gains'][1]} together reach {sens._pct(*sens.share(mbest['cases']))} (Table MAP)."
         + _best_setting_text(s))
-    out.append(_thresholds_text(R))
 
-    # the robot
+
+def _robot_text(bench: dict) -> str:
+    """The robot: the compare benchmark and the robustness Monte Carlo."""
     cmp = bench["compare"]
     n_phys = sum(r["runs"] for r in cmp["rows"] if r["plant"] == "mujoco")
     f_phys = sum(r["failed"] for r in cmp["rows"] if r["plant"] == "mujoco")
@@ -200,8 +224,7 @@ def findings(record: dict, bench: dict) -> list[str]:
         text += (f" The same draws under each mapping ([docs/benchmarks.md]({anchor}),"
                  f" `benchmarks/results/variants_mappings_robustness.json`): {side}. The forces' result is mostly the "
                  "mapping's: it asks more of the wheels than their traction (the ladder's `disturbance_forces` rung).")
-    out.append(text)
-    return out
+    return text
 
 
 def _best_setting_text(s: dict) -> str:
@@ -265,79 +288,106 @@ def _grouped(rows: list[dict]) -> str:
     return "; ".join(f"{text} ({cases_text(cases)})" for text, cases in by.items())
 
 
-def physics(record: dict, bench: dict) -> list[str]:
-    """README's physics findings: what the reality-gap ladder, the disturbance mappings, the baseline
-    on the robot and the report's robot verdicts measure. Every number from the files named."""
-    gap = bench["gap"]
-    lad = {case: _ladder_rows(gap, case) for case in CASES}
-    ideal_rungs = [name for name, row in lad[1].items() if row["plant"] == "ideal"]
-    ideal_ok = all(lad[c][n]["status"] == "ok" for c in CASES for n in ideal_rungs)
-    ideal_settled = sum(lad[c][n]["settling_time"] is not None for c in CASES for n in ideal_rungs)
+class _Ladder:
+    """The three cases' rows of the ANFTSMC ladder in ``benchmarks/results/gap.json``, and the words
+    the bullets use for a rung."""
 
-    def col(rung, key, form=lambda v: f"{v:.2f}"):
-        return _span([lad[c][rung][key] for c in CASES], form)
+    def __init__(self, gap: dict):
+        self.lad = {case: _ladder_rows(gap, case) for case in CASES}
+        self.across = {r["rung"]: r for r in gap.get("across_cases", {}).get("anftsmc/paper", [])}
 
-    def status(rung):
-        rows = [lad[c][rung] for c in CASES]
-        return sum(r["status"] == "ok" for r in rows)
+    def col(self, rung, key, form=lambda v: f"{v:.2f}"):
+        return _span([self.lad[c][rung][key] for c in CASES], form)
 
-    pct = lambda v: f"{100 * v:.0f} %"  # noqa: E731
-    forces = [lad[c]["disturbance_forces"] for c in CASES]
-    across = {r["rung"]: r for r in gap.get("across_cases", {}).get("anftsmc/paper", [])}
-
-    def runs_text(rung):
+    def runs_text(self, rung):
         """``3 of 3 runs``, or ``1 distinct run of 3`` where the three cases are one run."""
-        a = across.get(rung)
+        a = self.across.get(rung)
         if a is None or a["distinct"] == a["runs"]:
             return f"{len(CASES)} runs"
         return f"{a['distinct']} distinct run{'s' if a['distinct'] != 1 else ''} of {a['runs']}"
 
-    def outcome(rung):
-        rows = [lad[c][rung] for c in CASES]
+    def outcome(self, rung):
+        rows = [self.lad[c][rung] for c in CASES]
         bad = sum(r["status"] != "ok" for r in rows)
-        return (f"the {runs_text(rung)} complete" if not bad else f"{bad} of 3 fail ({_grouped(rows)})")
+        return (f"the {self.runs_text(rung)} complete" if not bad else f"{bad} of 3 fail ({_grouped(rows)})")
 
+
+def _pct(v) -> str:
+    return f"{100 * v:.0f} %"
+
+
+def physics(record: dict, bench: dict) -> list[str]:
+    """README's physics findings: what the reality-gap ladder, the disturbance mappings, the baseline
+    on the robot and the report's robot verdicts measure. Every number from the files named."""
+    L = _Ladder(bench["gap"])
     out = [f"What the reality-gap ladder measures (`ftctrl gap physics_caseN_anftsmc`: one physical effect per rung "
            f"from the chained form (9) to the robot, every value within the robot's own limits; {GAP_LINK}, "
            "`benchmarks/results/gap.json`, where each rung lists what it changed), for ANFTSMC with the printed gains "
            "from (1, 1, atan 0.5) in the three cases:", ""]
-    out.append(
+    out += [_ideal_rungs_text(L), _mujoco_step_text(L), _forces_text(L), _mappings_text(bench["variants_mappings"]),
+            _baselines_text(bench["compare_baselines"]["rows"]), _baselines_robot_text(bench["baselines_robot"]["rows"])]
+    return out + _robot_claims_text(record)
+
+
+def _ideal_rungs_text(L: _Ladder) -> str:
+    """The ideal rungs: the reading of D0, D1 and the wheel speed limit."""
+    ideal_rungs = [name for name, row in L.lad[1].items() if row["plant"] == "ideal"]
+    ideal_ok = all(L.lad[c][n]["status"] == "ok" for c in CASES for n in ideal_rungs)
+    ideal_settled = sum(L.lad[c][n]["settling_time"] is not None for c in CASES for n in ideal_rungs)
+    return (
         f"- On the {len(ideal_rungs)} ideal rungs ({', '.join(f'`{n}`' for n in ideal_rungs)}) the runs "
         + ("complete in all three cases" if ideal_ok else "do not all complete")
         + f" ({ideal_settled} of {len(ideal_rungs) * len(CASES)} settle: the printed gains stall from this start, see "
         f"above). Reading D0, D1 as body-speed errors instead of as in (9) (`disturbance_body`) moves the path "
-        f"{col('disturbance_body', 'dev_prev_max_position', lambda v: f'{v:.2g}')} m. The robot's wheel speed limit "
-        f"(`wheel_speed_limit`) is the first large change: the path moves {col('wheel_speed_limit', 'dev_prev_max_position')} m "
-        f"from the rung before, with the wheels saturated {col('wheel_speed_limit', 'saturation_fraction', pct)} of the time.")
-    step = {c["key"]: c["new"] for c in lad[1]["mujoco"].get("changes") or []}
+        f"{L.col('disturbance_body', 'dev_prev_max_position', lambda v: f'{v:.2g}')} m. The robot's wheel speed limit "
+        f"(`wheel_speed_limit`) is the first large change: the path moves "
+        f"{L.col('wheel_speed_limit', 'dev_prev_max_position')} m "
+        f"from the rung before, with the wheels saturated {L.col('wheel_speed_limit', 'saturation_fraction', _pct)} of the time.")
+
+
+def _mujoco_step_text(L: _Ladder) -> str:
+    """The step to MuJoCo, and D0, D1 read as in (9) through the servos."""
+    step = {c["key"]: c["new"] for c in L.lad[1]["mujoco"].get("changes") or []}
     torque = step.get("mujoco.torque_limit")
     mu = step.get("mujoco.friction")
-    out.append(
+    return (
         "- The step to MuJoCo (`mujoco`: wheel contact and slip, the servos with the robot's "
         + (f"{torque:g} N m " if torque is not None else "") + "torque limit, "
         + (f"friction {mu:g}" if mu is not None else "the model's wheel friction")
         + "; the wheel speed limit and D0, D1 as body-speed errors (`wheel_velocity_body`) kept from the rung before, so "
-        f"the step is the plant alone) moves the path {col('mujoco', 'dev_prev_max_position')} m from `actuator_lag`, and "
-        f"{outcome('mujoco')}, the wheels saturated {col('mujoco', 'saturation_fraction', pct)} of the time. With D0, D1 "
+        f"the step is the plant alone) moves the path {L.col('mujoco', 'dev_prev_max_position')} m from `actuator_lag`, and "
+        f"{L.outcome('mujoco')}, the wheels saturated {L.col('mujoco', 'saturation_fraction', _pct)} of the time. With D0, D1 "
         f"read as in (9) through the servos instead (`disturbance_wheel_velocity`, mapping `wheel_velocity`) "
-        f"{outcome('disturbance_wheel_velocity')}.")
-    out.append(
+        f"{L.outcome('disturbance_wheel_velocity')}.")
+
+
+def _forces_text(L: _Ladder) -> str:
+    """D0, D1 as chassis forces (``servo_inverse``), odometry and feedback noise."""
+    forces = [L.lad[c]["disturbance_forces"] for c in CASES]
+    return (
         "- With D0, D1 as the chassis force and yaw torque of `servo_inverse` instead (`disturbance_forces`, the bundled "
-        f"physics scenarios) {outcome('disturbance_forces')}. Those forces ask for "
+        f"physics scenarios) {L.outcome('disturbance_forces')}. Those forces ask for "
         + ", ".join(f"{r['traction_force_ratio_nominal']:.2f}x" for r in forces)
         + " the traction the wheels carry (cases 1, 2, 3: the chassis force at heading 0 against mu N; most of it is "
         "the servos' reaction b_v D0 with b_v = 2 kv / R^2, so the ratio scales with the servo gain kv). Wheel odometry "
-        f"(`odometry`): {outcome('odometry')}; feedback noise on top (`feedback_noise`): {outcome('feedback_noise')}.")
-    vm = bench["variants_mappings"]["compare"]
+        f"(`odometry`): {L.outcome('odometry')}; feedback noise on top (`feedback_noise`): {L.outcome('feedback_noise')}.")
+
+
+def _mappings_text(variants: dict) -> str:
+    """The compare benchmark under each disturbance mapping."""
+    vm = variants["compare"]
     hdr, total = vm["headers"], next(r for r in vm["rows"] if r[0] == "all")
-    fails = {m: total[hdr.index(f"{m}: failed")] for m in bench["variants_mappings"]["values"]}
+    fails = {m: total[hdr.index(f"{m}: failed")] for m in variants["values"]}
     n = int(str(total[hdr.index("servo_inverse: settled")]).split("/")[1])
-    out.append(
+    return (
         f"- The same split over the compare benchmark's {n} robot runs (ANFTSMC, NFTSMC, Defoort, paper presets; "
         "[docs/benchmarks.md](docs/benchmarks.md#variants-mujocodisturbance_mapping), "
         "`benchmarks/results/variants_mappings.json`): " + ", ".join(f"{v} fail with `{m}`" for m, v in fails.items())
         + ".")
-    cb = bench["compare_baselines"]["rows"]
+
+
+def _baselines_text(cb: list[dict]) -> str:
+    """The classical baselines in the comparison."""
 
     def cb_done(ctrl, reading, plant="mujoco"):
         sel = [r for r in cb if r["controller"] == ctrl and r["disturbance"].startswith(reading) and r["plant"] == plant]
@@ -345,7 +395,7 @@ def physics(record: dict, bench: dict) -> list[str]:
 
     ctrls = list(dict.fromkeys(r["controller"] for r in cb))
     dist = [r["median final distance [m]"] for r in cb if r["plant"] == "mujoco"]
-    out.append(
+    return (
         "- The classical baselines on the same cases and starts ("
         "[docs/benchmarks.md](docs/benchmarks.md#the-baselines-in-the-comparison), "
         "`benchmarks/results/compare_baselines.json`): with D0, D1 as printed in (9) and the `servo_inverse` forces on "
@@ -354,14 +404,18 @@ def physics(record: dict, bench: dict) -> list[str]:
         f"{sum(r['settled'] for r in cb)} of {sum(r['runs'] for r in cb)} runs settle on either plant: neither law "
         "rejects a persistent disturbance (median final distance of the completed robot runs "
         f"{_span(dist, lambda v: f'{v:.2g}')} m).")
-    rows = {r["variant"]: r for r in bench["baselines_robot"]["rows"]}
+
+
+def _baselines_robot_text(records: list[dict]) -> str:
+    """The classical baselines in the robustness Monte Carlo on the robot."""
+    rows = {r["variant"]: r for r in records}
 
     def br(variant):
         r = rows[variant]
         return f"{r['settled']} of {r['runs']}"
 
     full, rg = rows["aicardi1995/robot_goal, everything on"], rows["aicardi1995/robot_goal, no noise, no disturbance"]
-    out.append(
+    return (
         "- A classical law passes the same plant: `aicardi1995/robot_goal` in the robustness Monte Carlo (friction "
         "0.3-1.0, payload 0-30 kg, disturbance scale and feedback noise drawn; "
         "[docs/benchmarks.md](docs/benchmarks.md#the-baselines-on-the-robot-the-robustness-monte-carlo), "
@@ -377,6 +431,10 @@ def physics(record: dict, bench: dict) -> list[str]:
            f"{br('astolfi1996/poles23, everything on')} with everything on and "
            f"{br('astolfi1996/poles23, no noise, no disturbance')} with neither (its inputs unbounded but for the robot's "
            "wheel limits)." if "astolfi1996/poles23, everything on" in rows else ""))
+
+
+def _robot_claims_text(record: dict) -> list[str]:
+    """The paper's claims on every rung of the robot's ladder (no line without the report's robot runs)."""
     rob = record.get("robot")
     if rob:
         from .robot import evaluate
@@ -398,14 +456,14 @@ def physics(record: dict, bench: dict) -> list[str]:
             return t + (step if t.startswith(f"stops holding at `{r1['name']}`") else "")
 
         stops = "; ".join(f"claim {i} {stop_text(i)}" for i in held0)
-        out.append(
+        return [(
             f"- The paper's claims on the robot ({REPORT_LINK}, Tables RC and RV: every run of the report on every rung "
             f"of the ladder): on the report's own runs (`{r0['name']}`) {len(held0)} of the {len(first)} claims "
             f"{'holds' if len(held0) == 1 else 'hold'} in some case, on the robot with everything on (`{last_rung['name']}`) "
             f"{len(held_last)}" + (f"; {stops}" if stops else "") + (
                 f". Claims {', '.join(map(str, untestable))} cannot be tested on `{last_rung['name']}`: none of the runs "
-                "their rules read completes there." if untestable else "."))
-    return out
+                "their rules read completes there." if untestable else "."))]
+    return []
 
 
 BLOCKS = {"findings": (BEGIN, END, findings), "physics": (PHYSICS_BEGIN, PHYSICS_END, physics)}
