@@ -29,6 +29,21 @@ from .sensors import GZ, POS_L, POS_R, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY,
 from .wrench import Traction, nominal_demand, sample_wrench, servo_inverse, traction_of
 
 
+def _check_members(cfgs: list, dists: list, B: int) -> None:
+    """What a batch cannot hold: a count that is not the batch's, raw forces or pushes, members that
+    differ in more than :data:`~ftctrl.plants.mujoco.members.RULES` allows."""
+    if len(cfgs) != B or len(dists) != B:
+        raise ValueError(f"{B} members but {len(cfgs)} mujoco configs and {len(dists)} disturbances")
+    if any(c.forces for c in cfgs):
+        raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
+    if any(c.pushes.on for c in cfgs):
+        raise ConfigError("mujoco.pushes", "none in a batched physics run (run such scenarios one by one)")
+    if len({members.shared(c) for c in cfgs}) > 1:
+        bad = members.differs(cfgs) or [k for k, r in members.RULES.items() if r.keep]
+        raise ValueError(f"batch members differ in mujoco.{', mujoco.'.join(bad)}: a batch holds per member only "
+                         f"{', '.join(members.RULES)} (ftctrl.plants.mujoco.members.RULES)")
+
+
 class MujocoPlantBatch:
     """Many copies of :class:`~.plant.MujocoPlant` stepped together; the controller runs
     vectorised over the members.
@@ -59,22 +74,12 @@ class MujocoPlantBatch:
         if inputs not in ("chained", "unicycle"):
             raise ValueError(f"unknown input coordinates {inputs!r}")
         self.input_coordinates = self.state_coordinates = inputs
-        import mujoco.batch
 
         self.x0, self.y0, self.th0 = (np.asarray(v, dtype=float) for v in initial)
         B = self.batch = self.x0.shape[0]
         cfgs = list(cfg) if isinstance(cfg, (list, tuple)) else [cfg] * B
         dists = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance] * B
-        if len(cfgs) != B or len(dists) != B:
-            raise ValueError(f"{B} members but {len(cfgs)} mujoco configs and {len(dists)} disturbances")
-        if any(c.forces for c in cfgs):
-            raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
-        if any(c.pushes.on for c in cfgs):
-            raise ConfigError("mujoco.pushes", "none in a batched physics run (run such scenarios one by one)")
-        if len({members.shared(c) for c in cfgs}) > 1:
-            bad = members.differs(cfgs) or [k for k, r in members.RULES.items() if r.keep]
-            raise ValueError(f"batch members differ in mujoco.{', mujoco.'.join(bad)}: a batch holds per member only "
-                             f"{', '.join(members.RULES)} (ftctrl.plants.mujoco.members.RULES)")
+        _check_members(cfgs, dists, B)
         # members that differ only in a per-simulation field (members.RULES, how "field": the
         # wheel friction) share one model and get it per simulation (Batch.expand: no model copies);
         # others get a model each
@@ -104,7 +109,35 @@ class MujocoPlantBatch:
         self.radius, self.track = per_member(lambda q: q.geo.radius), per_member(lambda q: q.geo.track)
         self.w_max = per_member(lambda q: q.drive.w_max)
         self.drive = DiffDrive(self.radius, self.track, self.w_max, self.cfg.saturation)  # per-member arrays or floats
-        # per-member disturbance wrench: (n_steps,) arrays when shared, (n_steps, batch) otherwise
+        self._set_disturbance(p, dists, dt, n_steps)
+        # wheel_velocity: D0, D1 added to the inputs (as MujocoPlant); D0 / cos(theta) for a unicycle controller
+        any_d = bool(np.any(self.D_at[0]) or np.any(self.D_at[1]))
+        self._wheel_body = self.cfg.disturbance_mapping == "body"
+        self._wheel_d = self.cfg.disturbance_mapping in ("wheel_velocity", "body") and any_d
+        self._d0_singular = self._wheel_d and inputs == "unicycle" and not self._wheel_body and bool(np.any(self.D_at[0]))
+        self._singular_reason = (disturbance_singularity_reason if inputs == "unicycle" else singularity_reason)(self.theta_max)
+        # the rate limit (per member: the torque limit and the inertias may differ)
+        self._rate_mode = self.cfg.rate_limit.mode
+        self.rate_accel = per_member(lambda q: q.rate_accel) if self._rate_mode != "off" else None
+        self._dw = self.rate_accel * self.dt if self.rate_accel is not None else None
+        consts = self._traction_constants(protos, each, friction)
+        if self.rate_accel is not None:
+            consts = [{**c, "rate_limit_accel": float(a)} for c, a in zip(consts, np.broadcast_to(self.rate_accel, (B,)))]
+        self.metric_constants = consts[0] if all(c == consts[0] for c in consts) else consts
+        self.step_columns = (*self.step_columns, *(p.TRACTION_COLUMNS if self._use_d else ()),
+                             *(p.RATE_COLUMNS if self.rate_accel is not None else ()))
+        self._set_noise(cfgs)
+        # the controller sees something other than the true pose: the loop also logs the pose
+        self.metric_columns = ("x", "y", "theta") if (self._noisy or self.cfg.feedback == "odometry") else ()
+        # full_log: every column of MujocoPlant's time series, per row, so that loop.simulate_batch gives each
+        # member the trajectory a single run gives (the pose only once where metric_columns logs it)
+        self._full = tuple(c for c in self.FULL_COLUMNS if c not in self.metric_columns) if full_log else ()
+        self.step_columns = (*self.step_columns, *self._full)
+        self._bind(p, protos, each, friction, nthread)
+        self.reset()
+
+    def _set_disturbance(self, p, dists, dt, n_steps) -> None:
+        """Per-member disturbance wrench: (n_steps,) arrays when shared, (n_steps, batch) otherwise."""
         if all(d is dists[0] for d in dists):
             self._wrench, self._use_d, self.D_at = p._wrench, p._use_d, p.D_at
             self.d_bounds = dists[0].bounds()
@@ -119,17 +152,11 @@ class MujocoPlantBatch:
             any_d = bool(np.any(self._wrench[0]) or np.any(self._wrench[1]))
             self._use_d = self.cfg.disturbance_mapping == "servo_inverse" and any_d
             self.d_bounds = [d.bounds() for d in dists]  # per member, for the metrics
-        # wheel_velocity: D0, D1 added to the inputs (as MujocoPlant); D0 / cos(theta) for a unicycle controller
-        any_d = bool(np.any(self.D_at[0]) or np.any(self.D_at[1]))
-        self._wheel_body = self.cfg.disturbance_mapping == "body"
-        self._wheel_d = self.cfg.disturbance_mapping in ("wheel_velocity", "body") and any_d
-        self._d0_singular = self._wheel_d and inputs == "unicycle" and not self._wheel_body and bool(np.any(self.D_at[0]))
-        self._singular_reason = (disturbance_singularity_reason if inputs == "unicycle" else singularity_reason)(self.theta_max)
-        # the rate limit (per member: the torque limit and the inertias may differ)
-        self._rate_mode = self.cfg.rate_limit.mode
-        self.rate_accel = per_member(lambda q: q.rate_accel) if self._rate_mode != "off" else None
-        self._dw = self.rate_accel * self.dt if self.rate_accel is not None else None
-        # traction per member: the normal load of its model, the friction of its model or its own
+
+    def _traction_constants(self, protos: dict, each: list, friction) -> list[dict]:
+        """Traction per member (the normal load of its model, the friction of its model or its own)
+        and each member's metric constants from it."""
+        B = self.batch
         self.traction = None
         if self._use_d:
             for q in protos.values():  # a prototype without a disturbance of its own has not measured it
@@ -143,25 +170,23 @@ class MujocoPlantBatch:
                        "traction_torque_ratio_nominal": float(m) / t.torque} for t, f, m in zip(tr, f0, t0)]
         else:
             consts = [{} for _ in range(B)]
-        if self.rate_accel is not None:
-            consts = [{**c, "rate_limit_accel": float(a)} for c, a in zip(consts, np.broadcast_to(self.rate_accel, (B,)))]
-        self.metric_constants = consts[0] if all(c == consts[0] for c in consts) else consts
-        self.step_columns = (*self.step_columns, *(p.TRACTION_COLUMNS if self._use_d else ()),
-                             *(p.RATE_COLUMNS if self.rate_accel is not None else ()))
-        # feedback noise per member: each draws what a single run with its seed draws
+        return consts
+
+    def _set_noise(self, cfgs: list) -> None:
+        """Feedback noise per member: each draws what a single run with its seed draws."""
         self.pos_std = np.array([c.noise.position_std for c in cfgs])
         self.head_std = np.array([c.noise.heading_std for c in cfgs])
         self._noisy = bool(np.any(self.pos_std > 0) or np.any(self.head_std > 0))
         seeds = sorted({c.noise.seed for c in cfgs})
         self._seeds = seeds
         self._seed_of = np.array([seeds.index(c.noise.seed) for c in cfgs])
-        # the controller sees something other than the true pose: the loop also logs the pose
-        self.metric_columns = ("x", "y", "theta") if (self._noisy or self.cfg.feedback == "odometry") else ()
-        # full_log: every column of MujocoPlant's time series, per row, so that loop.simulate_batch gives each
-        # member the trajectory a single run gives (the pose only once where metric_columns logs it)
-        self._full = tuple(c for c in self.FULL_COLUMNS if c not in self.metric_columns) if full_log else ()
-        self.step_columns = (*self.step_columns, *self._full)
-        # one thread: step in the calling thread (no worker to hand off to; see runner's threaded split)
+
+    def _bind(self, p, protos: dict, each: list, friction, nthread: int) -> None:
+        """The batch of simulations (one thread: step in the calling thread; no worker to hand off
+        to, see runner's threaded split) and the arrays bound to it."""
+        import mujoco.batch
+
+        B = self.batch
         self.sim = mujoco.batch.Batch(p.model, B, nthread=nthread, persistent=nthread != 1)
         if len(protos) > 1:
             self.sim.set_models([q.model for q in each])
@@ -174,7 +199,6 @@ class MujocoPlantBatch:
         self._warn = self.sim.warning[:, :, 1]  # live (batch, mjNWARNING) warning counters
         lo, hi, offsets = sensor_index(p.model, p.cfg.robot)
         self._sens_cols = slice(lo, hi) if offsets == list(range(hi - lo)) else [lo + i for i in offsets]
-        self.reset()
 
     def reset(self):
         if getattr(self, "_fresh", False):
@@ -274,28 +298,7 @@ class MujocoPlantBatch:
             self._step_values += (np.asarray(limited, dtype=float),)
         if self._full:  # the row at t_k as MujocoPlant logs it: the pose before the step, the sensors, the commands
             self._step_values += self._full_values(k, v_cmd, om_cmd, wl_c, wr_c)
-        failed_now = np.zeros(self.batch, dtype=bool)
-        error = False
-        try:
-            # stepping every member is ~1.5x faster than passing ids, so finished members keep
-            # stepping (their results are ignored) until a quarter of the batch has failed
-            if full or np.count_nonzero(alive) * 4 >= 3 * self.batch:
-                self.sim.step(nstep=self.n_sub)
-            else:
-                self.sim.step(np.flatnonzero(alive), nstep=self.n_sub)
-        except mujoco.batch.SimulationError as err:
-            error = True
-            for i in err.ids:
-                if alive[i]:
-                    failed_now[i] = True
-                    self._reasons[i] = f"MuJoCo error: {self.sim.error(i)}"
-        wn = self._warn
-        if wn.any():  # MuJoCo warned (and reset that member's data): a failed run, as in MujocoPlant
-            warned = alive & ~failed_now & wn.any(axis=1)
-            for i in np.flatnonzero(warned):
-                self._reasons[i] = warning_reason(mdl.WARNINGS, wn[i].tolist())
-            failed_now |= warned
-            error = error or bool(warned.any())
+        failed_now, error = self._advance(alive, full)
         q, a = self.qpos, p.root_q
         x, y, qw, qx, qy, qz = q[:, a].copy(), q[:, a + 1].copy(), q[:, a + 3], q[:, a + 4], q[:, a + 5], q[:, a + 6]
         lim = self.state_limit
@@ -325,6 +328,33 @@ class MujocoPlantBatch:
         for i in np.flatnonzero(failed_now):
             self._bad[:, i] = (x[i], y[i], th[i])
         return z, failed_now
+
+    def _advance(self, alive, full: bool):
+        """Step the members ``n_sub`` physics steps: the mask of the members that failed there (a
+        MuJoCo error or warning, its reason recorded) and whether any did."""
+        failed_now = np.zeros(self.batch, dtype=bool)
+        error = False
+        try:
+            # stepping every member is ~1.5x faster than passing ids, so finished members keep
+            # stepping (their results are ignored) until a quarter of the batch has failed
+            if full or np.count_nonzero(alive) * 4 >= 3 * self.batch:
+                self.sim.step(nstep=self.n_sub)
+            else:
+                self.sim.step(np.flatnonzero(alive), nstep=self.n_sub)
+        except mujoco.batch.SimulationError as err:
+            error = True
+            for i in err.ids:
+                if alive[i]:
+                    failed_now[i] = True
+                    self._reasons[i] = f"MuJoCo error: {self.sim.error(i)}"
+        wn = self._warn
+        if wn.any():  # MuJoCo warned (and reset that member's data): a failed run, as in MujocoPlant
+            warned = alive & ~failed_now & wn.any(axis=1)
+            for i in np.flatnonzero(warned):
+                self._reasons[i] = warning_reason(mdl.WARNINGS, wn[i].tolist())
+            failed_now |= warned
+            error = error or bool(warned.any())
+        return failed_now, error
 
     def _record(self, sat) -> None:
         """The row's physics columns (:attr:`step_columns`) from the sensors, as

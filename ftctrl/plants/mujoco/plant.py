@@ -148,7 +148,14 @@ class MujocoPlant(Plant):
         if rl.mode != "off":
             self.rate_accel = rl.accel if rl.accel is not None else geo.torque_limit / servo.wheel_inertia(geo.radius, geo.track)
             self._dw = self.rate_accel * self.dt
-        # traction: what the wheels carry, for runs with forces (measured once, after a settle)
+        self._set_traction()
+        if settle:  # False only for a batch's prototypes, which are never stepped themselves
+            self.reset()
+
+    def _set_traction(self) -> None:
+        """The traction: what the wheels carry, for runs with forces (measured once, after a settle),
+        the metrics' constants and the extra columns (part of the set-up)."""
+        cfg, geo = self.cfg, self.geo
         self.traction = traction_of(self.model, geo, cfg.settle_time) if (self._use_d or self._forces is not None) else None
         nominal = {}
         if self._use_d:  # the demand at heading 0: what the disturbance asks whatever the heading (the force's least)
@@ -159,8 +166,6 @@ class MujocoPlant(Plant):
                                  **({"rate_limit_accel": self.rate_accel} if self.rate_accel is not None else {})}
         self.extra_columns = ((self.TRACTION_COLUMNS if self.traction else ())
                               + (self.RATE_COLUMNS if self.rate_accel is not None else ()))
-        if settle:  # False only for a batch's prototypes, which are never stepped themselves
-            self.reset()
 
     # --- state -------------------------------------------------------------------------------
     def reset(self):
