@@ -1,4 +1,4 @@
-"""Cost of the ownership checks (ftctrl/outputs.py): SHA-256 of every file ftctrl writes, and of
+"""Cost of the ownership checks (ftctrl/outputs/): SHA-256 of every file ftctrl writes, and of
 every file it replaces or removes, against the run that writes them.
 
 For each case the command runs twice into the same output directory (the second run replaces the

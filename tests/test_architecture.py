@@ -1,6 +1,6 @@
 """The shape of the package (issue 22): no import cycle among ftctrl's modules (static imports,
-function-level ones included), no module over 500 lines and no function over 80, except the
-known offenders listed below; a new offender fails here."""
+function-level ones included), no module over 500 lines and no function over 80 (nested functions
+and methods counted on their own). No exceptions: a new offender fails here."""
 
 import ast
 from pathlib import Path
@@ -9,24 +9,6 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "ftctrl"
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
-
-# Known offenders, each with why it is still here. Remove an entry when it is fixed; the test
-# also fails when an entry no longer offends (so the list only shrinks).
-ALLOWED_CYCLES: set[frozenset] = set()
-ALLOWED_MODULES = {
-    "ftctrl/outputs.py": "the output directory's safety rules, one concern (not split here)",
-    "ftctrl/gap.py": "the ladder, its rungs' changes and gap.json (not split here)",
-    "ftctrl/plotting.py": "every figure of ftctrl plot, the only module that imports matplotlib (not split here)",
-}
-ALLOWED_FUNCTIONS = {
-    "ftctrl/report/findings.py:findings": "the README findings text, one paragraph after another",
-    "ftctrl/report/findings.py:physics": "the README findings text of the robot",
-    "ftctrl/plants/mujoco/batch.py:__init__": "the batch's per-member constants (not split here)",
-    "ftctrl/plants/mujoco/plant.py:__init__": "the plant's set-up (not split here)",
-    "ftctrl/plants/mujoco/batch.py:step": "the batched physics step, kept in one piece for speed",
-    "ftctrl/plotting.py:plot_sensitivity": "one figure",
-    "ftctrl/plotting.py:plot_sweep": "one figure",
-}
 
 
 def _modules() -> dict[str, Path]:
@@ -121,15 +103,16 @@ def test_the_graph_sees_relative_and_function_level_imports():
 
 
 def test_no_import_cycle():
-    found = set(cycles(import_graph()))
-    assert found <= ALLOWED_CYCLES, sorted(sorted(c) for c in found - ALLOWED_CYCLES)
-    assert ALLOWED_CYCLES <= found, f"no longer a cycle, remove it from ALLOWED_CYCLES: {ALLOWED_CYCLES - found}"
+    found = cycles(import_graph())
+    assert not found, sorted(sorted(c) for c in found)
 
 
-def _sizes():
+def _sizes(pkg: Path = PKG, root: Path = ROOT) -> tuple[dict[str, int], dict[str, int]]:
+    """Lines per module (``path``) and per function (``path:name``, the longest of that name in
+    the module) of every ``*.py`` below ``pkg``."""
     modules, functions = {}, {}
-    for p in sorted(PKG.rglob("*.py")):
-        rel = str(p.relative_to(ROOT))
+    for p in sorted(pkg.rglob("*.py")):
+        rel = p.relative_to(root).as_posix()
         text = p.read_text()
         modules[rel] = len(text.splitlines())
         for node in ast.walk(ast.parse(text)):
@@ -139,14 +122,30 @@ def _sizes():
     return modules, functions
 
 
-def test_no_new_module_over_500_lines_or_function_over_80():
-    modules, functions = _sizes()
-    big = {m: n for m, n in modules.items() if n > MAX_MODULE_LINES}
-    long = {f: n for f, n in functions.items() if n > MAX_FUNCTION_LINES}
-    assert set(big) <= set(ALLOWED_MODULES), {m: n for m, n in big.items() if m not in ALLOWED_MODULES}
-    assert set(long) <= set(ALLOWED_FUNCTIONS), {f: n for f, n in long.items() if f not in ALLOWED_FUNCTIONS}
-    fixed = (set(ALLOWED_MODULES) & set(modules)) - set(big), (set(ALLOWED_FUNCTIONS) & set(functions)) - set(long)
-    assert fixed == (set(), set()), f"no longer over the limit, remove from the allow-lists: {fixed}"
+def _offenders(pkg: Path = PKG, root: Path = ROOT) -> tuple[dict[str, int], dict[str, int]]:
+    modules, functions = _sizes(pkg, root)
+    return ({m: n for m, n in modules.items() if n > MAX_MODULE_LINES},
+            {f: n for f, n in functions.items() if n > MAX_FUNCTION_LINES})
+
+
+def test_the_size_check_finds_a_long_module_and_a_long_function(tmp_path):
+    """At the limits nothing offends; one line more (a module of 501 lines, a method of 81) does."""
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    body = "\n".join(f"    x{i} = {i}" for i in range(MAX_FUNCTION_LINES - 2))
+    (pkg / "ok.py").write_text("def f():\n" + body + "\n    return 0\n" + "\n" * (MAX_MODULE_LINES - MAX_FUNCTION_LINES))
+    assert _sizes(pkg, tmp_path) == ({"pkg/ok.py": MAX_MODULE_LINES}, {"pkg/ok.py:f": MAX_FUNCTION_LINES})
+    assert _offenders(pkg, tmp_path) == ({}, {})
+    (pkg / "sub" / "big.py").write_text("class C:\n    def g(self):\n" + "        y = 1\n" * (MAX_FUNCTION_LINES - 1)
+                                        + "        return y\n" + "# -\n" * (MAX_MODULE_LINES - MAX_FUNCTION_LINES - 1))
+    assert _offenders(pkg, tmp_path) == ({"pkg/sub/big.py": MAX_MODULE_LINES + 1},
+                                         {"pkg/sub/big.py:g": MAX_FUNCTION_LINES + 1})
+
+
+def test_no_module_over_500_lines_or_function_over_80():
+    big, long = _offenders()
+    assert not big, f"modules over {MAX_MODULE_LINES} lines: {big}"
+    assert not long, f"functions over {MAX_FUNCTION_LINES} lines: {long}"
 
 
 def _code_words(path: Path) -> set[str]:

@@ -1,5 +1,5 @@
 """Ownership that cannot be forged, output folders that cannot be redirected, and one writer per
-output (issue 17, sections 1-2; ftctrl/outputs.py). Every case uses real files and links and
+output (issue 17, sections 1-2; ftctrl/outputs/). Every case uses real files and links and
 checks the victims' bytes afterwards."""
 
 import hashlib

@@ -1,5 +1,5 @@
 """A user's files are safe: ftctrl writes only into directories it owns and replaces only files
-it wrote (ftctrl/outputs.py). Every case uses real files and checks their bytes afterwards."""
+it wrote (ftctrl/outputs/). Every case uses real files and checks their bytes afterwards."""
 
 import json
 import os
