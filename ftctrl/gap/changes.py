@@ -10,8 +10,6 @@ from typing import Any
 from ..config import to_plain
 from .ladder import ResolvedRung, robot_parameters
 
-# --- what each rung changes: effect groups --------------------------------------------------------
-
 # Every scenario key belongs to one effect group (the longest prefix listed wins; a key listed nowhere
 # forms the group of its top-level section, e.g. ``controller``). A rung of the default ladder changes
 # exactly one group (tests/test_gap.py); :func:`changes` lists what it changed, key by key.
@@ -38,11 +36,15 @@ EFFECT_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("run checks", ("metrics", "failure")),
 )
 LABEL_KEYS = ("name", "description")  # change no run
+
+
 def _plant_sections() -> dict[str, str]:
     """Each registered plant's own scenario section (``PlantEntry.section``: read by that plant only)."""
     from .. import plants
 
     return {p: plants.get(p).section for p in plants.names() if plants.get(p).section}
+
+
 # the effects both plants express, as (group, key on the ideal plant, key on MuJoCo): compared across a plant step
 CROSS_PLANT = (("wheel speed limit", "ideal.actuator.wheel_speed_limit", "mujoco.wheel_speed_limit"),
                ("lag", "ideal.actuator.lag_v, ideal.actuator.lag_omega", "mujoco servos (servo_lag_v, servo_lag_omega), "

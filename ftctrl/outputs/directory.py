@@ -36,7 +36,7 @@ _SAVE_EVERY_S = 2.0  # at most one marker save per this many seconds for files l
 
 
 class OutputDir:
-    """A directory ftctrl may write into (from :func:`claim`); see the module docstring.
+    """A directory ftctrl may write into (from :func:`~ftctrl.outputs.claim`); the rules: :mod:`ftctrl.outputs`.
 
     Attributes: ``path`` (the directory), ``given`` (what the user wrote, for messages),
     ``kind``, ``files`` (relative POSIX path -> ``{"size", "sha256"}``, or None for a file being

@@ -21,8 +21,8 @@ _LOCK_TEXT = re.compile(rb"ftctrl pid (\d+)\n")
 
 
 def read_marker(root_fd: int) -> dict | None:
-    """The marker's ownership record, or None when there is none or it cannot be trusted (see the
-    module docstring: every named path valid and reached through real directories)."""
+    """The marker's ownership record, or None when there is none or it cannot be trusted (see
+    :mod:`ftctrl.outputs`: every named path valid and reached through real directories)."""
     try:
         fd = os.open(MARKER, os.O_RDONLY | os.O_NOFOLLOW | CLOEXEC, dir_fd=root_fd)
     except OSError:
