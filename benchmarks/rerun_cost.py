@@ -31,7 +31,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from _docs import write_section  # noqa: E402
 
 from ftctrl import runner, scenario  # noqa: E402
-from ftctrl.recording import Recorder, RobotShape  # noqa: E402
+from ftctrl.recording.run import Recorder  # noqa: E402
+from ftctrl.recording.scene import RobotShape  # noqa: E402
 from ftctrl.results import versions  # noqa: E402
 from ftctrl.tables import markdown_table, text_table  # noqa: E402
 

@@ -12,8 +12,9 @@
 Inline code in running prose names a command (`ftctrl report paper` as the name of the report), it
 does not show one, and is not collected.
 
-:data:`REGISTRY` maps each command, exactly as shown, to a :class:`Doc`: its tier (``fast``: run by
-``tests/test_docs_commands.py``; ``slow``: run by ``.ci/docs_check``; ``not run``: with the reason),
+:data:`REGISTRY` maps each command, exactly as shown, to a :class:`Doc`: its tier (``fast``: a few
+seconds; ``slow``: longer; both run by ``.ci/docs_check``, independent chains of commands two at a
+time; ``ci``: ``.ci/run``'s set-up step; ``not run``: with the reason),
 its expected exit code and what else must hold afterwards. ``tests/test_docs_commands.py`` fails when
 the docs show a command the registry lacks, or the registry holds one the docs no longer show.
 
@@ -24,7 +25,8 @@ there first (:data:`SETUPS`). Run from the repository root::
 
     python tests/docs_commands.py --list          # every command: file:line, tier, exit code
     python tests/docs_commands.py --list --json   # the same, machine-readable
-    python tests/docs_commands.py slow            # run a tier (fast | slow | all), report times
+    python tests/docs_commands.py all             # run a tier (fast | slow | all), report times
+    python tests/docs_commands.py fast --jobs 1   # one command at a time (default: 2 chains at once)
 """
 
 from __future__ import annotations
@@ -37,8 +39,10 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -574,9 +578,47 @@ def ci_setup() -> int:
     return 1 if problems else 0
 
 
+def chains(todo: list[str]) -> list[list[str]]:
+    """``todo`` split into chains that can run side by side: a command and those reading its results
+    (``after``) are one chain, in registry order, and so are the commands that talk to a viewer or
+    serve on a fixed port (``--rerun spawn/connect/serve``: two at once would take the same port)."""
+    parent = {c: c for c in todo}
+
+    def find(c):
+        while parent[c] != c:
+            c = parent[c]
+        return c
+
+    viewer = [c for c in todo if re.search(r"--rerun (spawn|connect|serve)", c)]
+    for c in todo:
+        for other in [a for a in REGISTRY[c].after if a in parent] + viewer[:1] * (c in viewer):
+            parent[find(c)] = find(other)
+    out: dict[str, list[str]] = {}
+    for c in todo:
+        out.setdefault(find(c), []).append(c)
+    return list(out.values())
+
+
+def run_in_order(chain: list[str], top: Path) -> list[Result]:
+    """Run one chain's commands in order, each in the directory of the first of its ``after``
+    commands that ran (a fresh one under ``top`` otherwise), removing a directory once nothing
+    later reads it."""
+    results, dirs = [], {}
+    for i, cmd in enumerate(chain):
+        after = REGISTRY[cmd].after
+        cwd = next((dirs[a] for a in after if a in dirs), None) or Path(tempfile.mkdtemp(dir=top))
+        results += check(cmd, cwd, already=tuple(a for a in after if dirs.get(a) == cwd))
+        dirs[cmd] = cwd
+        here = {c for c, d in dirs.items() if d == cwd}
+        if not any(here & set(REGISTRY[c].after) for c in chain[i + 1 :]):  # nothing later reads this directory
+            shutil.rmtree(cwd, ignore_errors=True)
+    return results
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="run or list the commands shown in the documentation")
     ap.add_argument("tier", nargs="?", choices=["fast", "slow", "all"], default="slow")
+    ap.add_argument("--jobs", type=int, default=2, help="independent chains of commands run at a time (default 2)")
     ap.add_argument("--list", action="store_true", help="list every documented command and its entry, run nothing")
     ap.add_argument("--json", action="store_true", help="with --list: JSON")
     ap.add_argument("--ci-setup", action="store_true",
@@ -603,20 +645,21 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     tiers = ("fast", "slow") if args.tier == "all" else (args.tier,)
     todo = [c for c, d in REGISTRY.items() if d.tier in tiers]
+    groups = chains(todo)
     print(f"docs check ({args.tier}): this machine is {slowness():.2f}x slower than the benchmark machine "
-          f"(raw mj_step); each command may take {limit_s():.0f} s", flush=True)
-    t0, results, dirs = time.perf_counter(), [], {}
+          f"(raw mj_step); each command may take {limit_s():.0f} s; {len(todo)} commands in {len(groups)} "
+          f"independent chains, {args.jobs} at a time", flush=True)
+    t0, results, lock = time.perf_counter(), [], threading.Lock()
     with tempfile.TemporaryDirectory(prefix="ftctrl-docs-") as top:
-        for i, cmd in enumerate(todo):
-            after = REGISTRY[cmd].after
-            cwd = next((dirs[a] for a in after if a in dirs), None) or Path(tempfile.mkdtemp(dir=top))
-            done = check(cmd, cwd, already=tuple(a for a in after if dirs.get(a) == cwd))
-            print(report(done), flush=True)
-            results += done
-            dirs[cmd] = cwd
-            here = {c for c, d in dirs.items() if d == cwd}
-            if not any(here & set(REGISTRY[c].after) for c in todo[i + 1 :]):  # nothing later reads this directory
-                shutil.rmtree(cwd, ignore_errors=True)
+
+        def run_chain(chain: list[str]) -> None:
+            done = run_in_order(chain, Path(tempfile.mkdtemp(dir=top)))
+            with lock:  # a chain's lines together, as it ends
+                print(report(done), flush=True)
+                results.extend(done)
+
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            list(pool.map(run_chain, sorted(groups, key=len, reverse=True)))  # the longest chains first
     failed = [r for r in results if r.problems]
     print(f"docs check ({args.tier}): {len(results)} commands run, {len(failed)} failed, {time.perf_counter() - t0:.0f} s")
     return 1 if failed else 0

@@ -1,28 +1,12 @@
 """The documentation is executed: every command it shows is registered with its expected exit code
-(tests/docs_commands.py), the fast ones run here, the slow ones in .ci/docs_check."""
+(tests/docs_commands.py); .ci/docs_check runs them (here: that docs and registry agree, and the runner)."""
 
 import re
 import textwrap
 
-import pytest
 from docs_commands import REGISTRY, ROOT, Shown, check, example_files, parse, shown, split_comment
 
 SHOWN = shown()
-
-
-def _shares_with(command: str) -> str:
-    """The fast command whose directory ``command``'s test runs in: its first ``after`` command if it
-    has one, itself if another fast command reads its results, else ''."""
-    after = REGISTRY[command].after
-    if after:
-        return after[0]
-    return command if any(command in d.after for c, d in REGISTRY.items() if d.tier == "fast") else ""
-
-
-# a command and those reading its results go to one xdist worker, in registry order
-FAST = [pytest.param(c, marks=pytest.mark.xdist_group(f"docs: {_shares_with(c)}")) if _shares_with(c) else c
-        for c, d in REGISTRY.items() if d.tier == "fast"]
-_RAN: dict[str, object] = {}  # fast command -> the directory its test ran it in, once it passed there
 
 
 def test_parse_finds_shell_lines_indented_blocks_and_listed_commands():
@@ -122,29 +106,32 @@ def test_the_readme_gives_the_files_its_plugin_commands_name():
     assert "base: p.yaml" in files["s.yaml"]
 
 
-def test_ci_runs_the_slow_tier():
+def test_ci_runs_every_documented_command():
     run = (ROOT / ".ci" / "run").read_text()
     check_script = ROOT / ".ci" / "docs_check"
     # each step is "step NAME COMMAND" (the step's wall time is printed as it ends)
     steps = [re.sub(r"^step \S+ ", "", line.split("#")[0].strip()) for line in run.splitlines() if not line.startswith("#")]
     assert "python -m pytest -q" in steps and ".ci/docs_check" in steps
     assert steps.index("python -m pytest -q") < steps.index(".ci/docs_check")
-    assert "tests/docs_commands.py slow" in check_script.read_text()
+    assert "tests/docs_commands.py all" in check_script.read_text()
     assert check_script.stat().st_mode & 0o111
 
 
-@pytest.mark.parametrize("command", FAST)
-def test_fast_documented_command(command, tmp_path):
-    """Runs exactly as shown, in a fresh directory: exit code, output and files as registered. A
-    command that reads the results of others (``after``) runs in the directory where their own tests
-    ran them, as a user following the docs (and .ci/docs_check) does; run alone, it runs them first."""
-    after = REGISTRY[command].after
-    dirs = {_RAN.get(a) for a in after}
-    cwd = dirs.pop() if len(dirs) == 1 and None not in dirs else tmp_path
-    results = check(command, cwd, already=after if cwd != tmp_path else ())
-    bad = [f"{r.command}: {'; '.join(r.problems)}\n{r.output[-2000:]}" for r in results if r.problems]
-    assert bad == []
-    _RAN[command] = cwd
+def test_chains_keep_readers_with_their_inputs_and_viewers_apart_from_each_other():
+    """.ci/docs_check runs chains side by side: each command is in exactly one chain, after every
+    command whose results it reads (``after``), and every command that talks to a viewer or binds a
+    fixed port is in one chain (two at once would take the same port)."""
+    from docs_commands import chains
+
+    todo = [c for c, d in REGISTRY.items() if d.tier in ("fast", "slow")]
+    groups = chains(todo)
+    assert sorted(c for g in groups for c in g) == sorted(todo) and len(groups) > 10
+    where = {c: i for i, g in enumerate(groups) for c in g}
+    for c in todo:
+        for a in REGISTRY[c].after:
+            assert where[a] == where[c] and groups[where[c]].index(a) < groups[where[c]].index(c), (c, a)
+    viewers = {where[c] for c in todo if re.search(r"--rerun (spawn|connect|serve)", c)}
+    assert len(viewers) == 1
 
 
 def test_a_command_past_its_limit_is_stopped_and_reported_in_one_line(tmp_path, monkeypatch):

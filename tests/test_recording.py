@@ -501,7 +501,7 @@ def test_gap_recording_overlays_every_rung(tmp_path, capsys):
 
 def test_recording_package_is_small_modules_without_an_import_loop():
     # ftctrl/recording/: no module over 500 lines, no function over 80, and the modules' imports
-    # of one another form no cycle (none imports the package itself, which re-exports them all)
+    # of one another form no cycle (none imports the package itself, which exports the light ones)
     import ast
     import graphlib
     from pathlib import Path
@@ -528,7 +528,24 @@ def test_recording_package_is_small_modules_without_an_import_loop():
         graph[f.stem] = deps - {f.stem}
     assert set(graph) >= {"sinks", "style", "scene", "layout", "run", "plot2d", "charts", "sweep", "session"}
     order = list(graphlib.TopologicalSorter(graph).static_order())  # raises CycleError on a loop
-    assert order.index("sinks") < order.index("run") and order[-1] == "__init__"
+    assert order.index("sinks") < order.index("run") and order.index("session") < order.index("__init__")
+    assert graph["__init__"] == {"session", "sinks", "style"}  # none of the modules that import rerun
+
+
+def test_a_command_without_rerun_never_imports_rerun(tmp_path):
+    # --rerun off (the default): the session yields an Off recorder and the recorder's modules,
+    # which import rerun, are never loaded; with --rerun save they are, and the file is written
+    import subprocess
+    import sys
+
+    code = ("import sys; from ftctrl.cli import main; rc = main(sys.argv[1:]); "
+            "print('RERUN' if 'rerun' in sys.modules else 'NO-RERUN', rc)")
+    for extra, want in (([], "NO-RERUN 0"), (["--rerun", "save"], "RERUN 0")):
+        out = tmp_path / ("o" + "".join(extra).replace("-", ""))
+        res = subprocess.run([sys.executable, "-c", code, "run", "minimal", "--set", "duration=0.2", "--out", str(out), *extra],
+                             capture_output=True, text=True)
+        assert res.stdout.strip().splitlines()[-1] == want, res.stdout + res.stderr
+        assert (out / "recording.rrd").exists() == bool(extra)
 
 
 def test_session_checks_the_mode_first_and_closes_the_sink_on_an_error(tmp_path):
@@ -536,7 +553,8 @@ def test_session_checks_the_mode_first_and_closes_the_sink_on_an_error(tmp_path)
     # inside the body closes the file, which stays readable (everything logged so far is in it)
     from ftctrl import outputs, scenario
     from ftctrl.config import ConfigError
-    from ftctrl.recording import Recorder, session
+    from ftctrl.recording import session
+    from ftctrl.recording.run import Recorder
     from ftctrl.resources import resolve_scenario
 
     scn = scenario.load(resolve_scenario("minimal"), ["duration=0.2"])

@@ -280,7 +280,8 @@ def record_worst(suite: Suite, ctrl: dict, records: list[dict], od: outputs.Outp
     recording: task, index, seed, composite, file, and the re-run's final state and status (equal to
     the scored episode's: the same scenario, the same plant step)."""
     from .. import plants, runner
-    from ..recording import Recorder, RobotShape
+    from ..recording.run import Recorder
+    from ..recording.scene import RobotShape
     from ..tables import run_table
 
     ran, plans = {}, {}

@@ -44,14 +44,18 @@ def cmd_gap(args) -> int:
     od = outputs.claim(out, "gap", args.overwrite, names=gap.file_names(rungs))
     names = [r.rung.name for r in rungs if r.scenario is not None]
     kinds = {r.rung.name: r.rung.plant for r in rungs if r.scenario is not None}
-    from ..recording import Recorder, RobotShape, session
+    from ..recording import session
 
-    def make(mode):  # every rung's robot, its own colour
+    def make(mode):  # every rung's robot, its own colour (not called for --rerun off: rerun is not imported)
+        from ..recording.run import Recorder
+
         return Recorder(mode, od.path, scn, names, kinds=kinds)
 
     with od, session(args.rerun, od, args.overwrite, make, "recording.rrd") as recorder:
         shape = plants.robot_shape(scn, dict.fromkeys(kinds.values())) if recorder.enabled else None
         if shape is not None:
+            from ..recording.scene import RobotShape
+
             recorder.set_shape(RobotShape(**shape))
         observers = recorder.observers(names)
         from ..progress import Progress

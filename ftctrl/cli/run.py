@@ -71,12 +71,18 @@ def cmd_run(args) -> int:
     except ConfigError as err:  # found while building a plant (e.g. its section)
         raise err.with_source(source) from None
     od = outputs.claim(out, "run", args.overwrite, names=results.file_names(built))
-    from ..recording import Recorder, RobotShape, session
+    from ..recording import session
 
-    with od, session(args.rerun, od, args.overwrite, lambda m: Recorder(m, od.path, scn, list(built)),
-                     "recording.rrd") as recorder:
+    def make(mode):  # not called for --rerun off: rerun is not imported
+        from ..recording.run import Recorder
+
+        return Recorder(mode, od.path, scn, list(built))
+
+    with od, session(args.rerun, od, args.overwrite, make, "recording.rrd") as recorder:
         shape = plants.robot_shape(scn, built, built) if recorder.enabled else None  # an ideal run: the scenario's robot
         if shape is not None:
+            from ..recording.scene import RobotShape
+
             recorder.set_shape(RobotShape(**shape))
         observers = recorder.observers(built)
         from ..progress import Progress

@@ -27,9 +27,14 @@ def cmd_sweep(args) -> int:
     print_notes(sw.notes)
     out = Path(args.out) if args.out else Path("results") / sw.name
     od = outputs.claim(out, "sweep", args.overwrite, names=sweep_mod.SWEEP_FILES)
-    from ..recording import SweepRecorder, session
+    from ..recording import session
 
-    with od, session(args.rerun, od, args.overwrite, lambda m: SweepRecorder(m, od.path, sw), "sweep.rrd") as recorder:
+    def make(mode):  # not called for --rerun off: rerun is not imported
+        from ..recording.sweep import SweepRecorder
+
+        return SweepRecorder(mode, od.path, sw)
+
+    with od, session(args.rerun, od, args.overwrite, make, "sweep.rrd") as recorder:
         counts = sweep_mod.execute(sw, out, args.executor, args.workers, args.scheduler,
                                    observer=recorder.add if recorder.enabled else None, plugins=tuple(args.plugin_specs), od=od,
                                    quiet=args.quiet)

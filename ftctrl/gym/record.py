@@ -1,5 +1,5 @@
 """Rerun recordings of env episodes: :class:`RerunRecord` wraps an env and, when an episode ends,
-saves it with ftctrl's recorder (:class:`ftctrl.recording.Recorder`, the entities of ``ftctrl run
+saves it with ftctrl's recorder (:class:`ftctrl.recording.run.Recorder`, the entities of ``ftctrl run
 --rerun save``: the robot, its path, the time series, the episode's scores as a document)."""
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ class RerunRecord(gym.Wrapper):
 
     def save(self, info: dict) -> Path:
         from .. import plants
-        from ..recording import Recorder, RobotShape
+        from ..recording.run import Recorder
+        from ..recording.scene import RobotShape
 
         e = self.env.unwrapped
         path = Path(self.pattern.format(task=e.task.name, seed=e.seed_used, episode=self.episode))

@@ -71,7 +71,7 @@ class PlantEntry:
         failure_note: ``failure_note(who, reason, t) -> str | None``: a ``note:`` line for a run
             that failed for a reason of the plant's own (None: no note).
         shape: ``shape(scn, plant=None, running=True) -> dict | None``: the robot a viewer draws
-            (:class:`ftctrl.recording.RobotShape`'s fields), from the built plant, the scenario
+            (:class:`ftctrl.recording.scene.RobotShape`'s fields), from the built plant, the scenario
             (``running``: this plant runs it) or, when another plant runs it, the robot the
             scenario names in this plant's section (None: nothing to draw).
         listing: ``listing() -> str``: what ``ftctrl list`` shows of the plant's own (the

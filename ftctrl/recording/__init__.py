@@ -12,22 +12,22 @@ into a plant. Its modules, each importing only those above it:
   a sweep's charts; :mod:`~ftctrl.recording.sweep`:
   :class:`SweepRecorder`, a sweep on the ``run`` timeline;
 - :mod:`~ftctrl.recording.session`: :func:`session`, how a command sets one up and tears it down.
+
+This module exports only what needs no ``rerun`` (the modes, the session, the column metadata):
+the recorders are imported from their modules (``from ftctrl.recording.run import Recorder``)
+where a recording is made, so that a command run without ``--rerun`` never loads ``rerun``
+(about 0.35 s of every command's start on a 2-core machine, ``python -X importtime``).
 """
 
-from .run import Recorder
-from .scene import RobotShape
-from .session import resolve_mode, session
+from .session import Off, resolve_mode, session
 from .sinks import RerunUnavailable, WebServer, parse_mode, serve_address, viewer_binary, viewer_can_start
 from .style import COLUMN_META, ColumnMeta
-from .sweep import SweepRecorder
 
 __all__ = [
     "COLUMN_META",
     "ColumnMeta",
-    "Recorder",
+    "Off",
     "RerunUnavailable",
-    "RobotShape",
-    "SweepRecorder",
     "WebServer",
     "parse_mode",
     "resolve_mode",

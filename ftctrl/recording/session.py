@@ -13,6 +13,40 @@ from .sinks import Sink, parse_mode
 S = TypeVar("S", bound=Sink)
 
 
+class Off:
+    """The recorder of ``--rerun off``: records nothing and needs no ``rerun`` (a command records
+    through it without an ``if``). Has what a command calls on a :class:`~ftctrl.recording.Recorder`
+    or :class:`~ftctrl.recording.SweepRecorder`."""
+
+    kind = "off"
+    enabled = False
+    live = False
+    path = None
+    rel = None
+    url = None
+
+    def set_shape(self, shape) -> None:
+        pass
+
+    def observers(self, plants) -> dict:
+        return {}
+
+    def add(self, *args, **kwargs) -> None:
+        pass
+
+    def finish(self, *args, **kwargs) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def abort(self) -> None:
+        pass
+
+    def wait(self) -> None:
+        pass
+
+
 def resolve_mode(mode: str, od: outputs.OutputDir, overwrite: bool, fallback: str) -> str:
     """The ``--rerun`` mode with its save path resolved (``save`` alone: ``<out>/<fallback>``) and
     checked before any work: a recording inside the output directory must not replace a file
@@ -32,18 +66,20 @@ def resolve_mode(mode: str, od: outputs.OutputDir, overwrite: bool, fallback: st
 
 
 @contextmanager
-def session(mode: str, od: outputs.OutputDir, overwrite: bool, make: Callable[[str], S], fallback: str) -> Iterator[S]:
+def session(mode: str, od: outputs.OutputDir, overwrite: bool, make: Callable[[str], S], fallback: str) -> Iterator[S | Off]:
     """A recording for a command writing into ``od`` (call it inside ``with od``).
 
-    Checks ``mode`` (:func:`resolve_mode`), makes the recorder with ``make(mode)`` (``off``: a
-    recorder that records nothing, so that the command needs no ``if``), and registers its file
+    Checks ``mode`` (:func:`resolve_mode`), makes the recorder with ``make(mode)`` (``off``: an
+    :class:`Off`, which records nothing, so that the command needs no ``if``; ``make`` is not called), and registers its file
     with ``od`` when it lies inside (so that the next run may replace it). The body feeds it and
     calls its ``finish``; when the body raises, the sink is closed (what was logged stays readable)
     and a ``serve`` server stopped. After the command has printed its results, ``recorder.wait()``
     says where the file went and keeps a ``serve`` sink serving until Ctrl-C.
     """
-    if mode != "off":
-        mode = resolve_mode(mode, od, overwrite, fallback)
+    if mode == "off":
+        yield Off()
+        return
+    mode = resolve_mode(mode, od, overwrite, fallback)
     rec = make(mode)
     if rec.path is not None:
         rec.rel = od.rel(rec.path)

@@ -29,8 +29,6 @@ import threading
 import time
 from pathlib import Path
 
-import rerun as rr
-
 
 class RerunUnavailable(RuntimeError):
     pass
@@ -306,6 +304,8 @@ class Sink:
     def _open(self, recording_id: str, out_dir, fallback: str, blueprint=None) -> None:
         """Attach :attr:`rec` to its sink. ``blueprint``: a callable giving the first blueprint
         of a live sink (a file gets its blueprint at the end, built from what was logged)."""
+        import rerun as rr  # here, not at import: a command that records nothing never loads rerun
+
         self.rec = rr.RecordingStream("ftctrl", recording_id=recording_id)
         self.live = self.kind in ("spawn", "connect", "serve")
         bp = blueprint() if (self.live and blueprint is not None) else None

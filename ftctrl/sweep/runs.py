@@ -149,7 +149,7 @@ def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers:
             od: outputs.OutputDir | None = None, overwrite: bool = False, quiet: bool = False) -> dict:
     """Run the sweep's unfinished runs, write their records, then ``results.parquet``.
 
-    ``observer(records)`` (e.g. :class:`ftctrl.recording.SweepRecorder.add`) sees the records
+    ``observer(records)`` (e.g. :meth:`ftctrl.recording.sweep.SweepRecorder.add`) sees the records
     already in ``out_dir`` first, then each chunk as it finishes. ``stop_after`` (tests) stops
     after that many tasks, as an interruption would. ``plugins`` (absolute file paths or module
     names) are imported by every worker before its task. ``progress``: an object with
