@@ -96,8 +96,8 @@ def run_facts(name, extra, dt):
     """One run through the library: rows run, failure, the median driving wheel commands, the
     model (the run's own, built from the scenario) and the share of rows with the robot driving."""
     scn = scenario.load(bundled_scenarios()[name], ["plant=mujoco", *_sets(name, extra, dt)])
-    plant = runner.make_mujoco_plant(scn)
-    run = runner.run_mujoco(scn, plant)
+    plant = runner.build_plant(scn, "mujoco")
+    run = runner.run_on(scn, "mujoco", plant)
     c = run.trajectory.columns
     wl, wr = c["wheel_cmd_l"], c["wheel_cmd_r"]
     driving = (np.abs(wl) > 1.0) | (np.abs(wr) > 1.0)
@@ -293,10 +293,10 @@ def batch_rows(reps):
 # --- profile ----------------------------------------------------------------------------------------
 def profile():
     scn = scenario.load(bundled_scenarios()[DRIVE[0]], ["plant=mujoco", "duration=12", "control_dt=0.001", *DRIVE[1]])
-    plant = runner.make_mujoco_plant(scn)
+    plant = runner.build_plant(scn, "mujoco")
     pr = cProfile.Profile()
     pr.enable()
-    runner.run_mujoco(scn, plant)
+    runner.run_on(scn, "mujoco", plant)
     pr.disable()
     print("== cProfile: one 12 s MuJoCo run at 1 physics step per control step (run_mujoco, build excluded)")
     pstats.Stats(pr).sort_stats("tottime").print_stats(18)

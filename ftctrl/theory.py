@@ -18,6 +18,8 @@ contain ``|Z2|^(beta1 - 1)``, which vanishes at Z2 = 0, so no finite bound follo
 
 from __future__ import annotations
 
+import bisect
+import functools
 import math
 
 import numpy as np
@@ -79,4 +81,52 @@ def comparison_bound(terms, k: float, d_bar: float = 0.0, v0: float = math.inf) 
     if math.isinf(v0):  # [hi, inf): dominated by the largest power
         c, p = max(((c, p) for c, p in terms if p > 1.0), key=lambda cp: cp[1])
         total += hi ** (1.0 - p) / (c * (p - 1.0))
+    return total
+
+
+# the log grid of :func:`comparison_bound_from`'s table: [1e-30, 1e12] m in 40,000 intervals
+# (2.4e-3 in log V, finer than comparison_bound's 20,000 over at most the same span)
+_TABLE_LO, _TABLE_HI, _TABLE_INTERVALS = 1e-30, 1e12, 40000
+
+
+@functools.lru_cache(maxsize=64)
+def _cumulative(terms, k_eff: float):
+    """``(s, g, C)``: the log grid ``s``, the integrand ``g = V / rate(V)`` on it and the composite
+    Simpson integral ``C[j]`` from ``s[0]`` to ``s[2 j]`` (cumulative, one per pair of intervals)."""
+    s = np.linspace(math.log(_TABLE_LO), math.log(_TABLE_HI), _TABLE_INTERVALS + 1)
+    v = np.exp(s)
+    g = v / (sum(c * v**p for c, p in terms) + k_eff)
+    h = s[1] - s[0]
+    pairs = h / 3.0 * (g[0:-1:2] + 4.0 * g[1::2] + g[2::2])
+    return s.tolist(), g, np.concatenate(([0.0], np.cumsum(pairs))).tolist()
+
+
+def comparison_bound_from(terms, k: float, d_bar: float, v0: float) -> float:
+    """:func:`comparison_bound` from a finite start ``v0``, read off a table built once per law
+    (``terms, k, d_bar``): the cumulative Simpson integral on a fixed log grid up to the grid node
+    below ``log v0``, then Simpson's rule on the rest (one part of at most two grid intervals).
+    The batched metrics call this once per member (each its own ``|Z0(T1)|``); it agrees with
+    :func:`comparison_bound` to about 1e-12 relative (tests/test_theory.py)."""
+    k_eff = k - d_bar
+    terms = tuple(terms)
+    if not (_TABLE_LO < v0 <= _TABLE_HI) or k_eff < 0.0 or (k_eff == 0.0 and not any(p < 1.0 for c, p in terms if c > 0)):
+        return comparison_bound(terms, k, d_bar, v0)  # the edge cases (and starts off the table): as there
+    s, g, cum = _cumulative(terms, k_eff)
+    s0 = math.log(v0)
+    j = min((bisect.bisect_right(s, s0) - 1) // 2, len(cum) - 1)  # the last even node at or below s0
+    a = s[2 * j]
+    total = cum[j]
+    if s0 > a:  # [s_2j, s0]: Simpson with its own midpoint
+
+        def rate(v):
+            return sum(c * v**p for c, p in terms) + k_eff
+
+        half = 0.5 * (s0 - a)
+        vm = math.exp(a + half)
+        total += half / 3.0 * (float(g[2 * j]) + 4.0 * vm / rate(vm) + v0 / rate(v0))
+    if k_eff > 0.0:  # [0, lo]: the rate is ~ k_eff there
+        total += _TABLE_LO / k_eff
+    else:  # ... or dominated by the smallest power
+        c, p = min(((c, p) for c, p in terms if c > 0), key=lambda cp: cp[1])
+        total += _TABLE_LO ** (1.0 - p) / (c * (1.0 - p))
     return total

@@ -78,3 +78,12 @@ def test_sampling_limits_the_basin_of_the_quadratic_law():
     ok, bad = simulate_batch(c, IdealPlantBatch("chained", (z0, zeros, zeros), Disturbance(), 1e-4, n, state_limit=1e9), n)
     assert ok.ok and abs(ok.final["z0"]) < 1e-3
     assert not bad.ok and ("blow-up" in bad.failure.reason or "non-finite" in bad.failure.reason)
+
+
+@pytest.mark.parametrize("terms,k,d_bar", [(PAPER, 3.0, 0.4), (PAPER, 0.4, 0.4), (PAPER, 1.0, 0.0), (((0.78, 2.0),), 0.88, 0.4)])
+def test_the_tabled_bound_from_a_start_agrees_with_the_quadrature(terms, k, d_bar):
+    """comparison_bound_from (a cumulative table built once per law, what the metrics use) against
+    comparison_bound's own 20,001-point quadrature, from 1e-25 to 1e12 and on the edges."""
+    for v0 in [*np.logspace(-25, 12, 75), 1e-31, 0.0, 3e12]:
+        exact = theory.comparison_bound(terms, k, d_bar, v0)
+        assert theory.comparison_bound_from(terms, k, d_bar, v0) == pytest.approx(exact, rel=1e-10, abs=0.0)

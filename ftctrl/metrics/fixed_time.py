@@ -38,7 +38,7 @@ def fixed_time_metrics(controller, z_T1, tolerance, d_bounds, settling) -> dict:
     bound = _worst_case_bound(tuple(terms), k_sign, d0_bar)
     out["fixed_time_bound"] = _none_if_nan(T1 + bound)
     if z0_T1 is not None:
-        out["fixed_time_bound_from_state"] = _none_if_nan(T1 + theory.comparison_bound(terms, k_sign, d0_bar, abs(z0_T1)))
+        out["fixed_time_bound_from_state"] = _none_if_nan(T1 + theory.comparison_bound_from(terms, k_sign, d0_bar, abs(z0_T1)))
     if len(terms) == 2 and terms[0][1] > 1.0 > terms[1][1] > 0.0:
         out["polyakov_bound"] = T1 + theory.polyakov_bound(terms[0][0], terms[0][1], terms[1][0], terms[1][1])
     hold_gain = controller.z2_hold_gain()
