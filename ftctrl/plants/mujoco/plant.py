@@ -203,6 +203,8 @@ class MujocoPlant(Plant):
         self._mj_args = (m, d) if self._one_step else (m, d, self.n_sub)
         self._no_warn = [0] * len(self._warn)
         self._pushed = self._use_d or self._forces is not None
+        plain = not (self._wheel_d or self._pushed or self._odometry) and self.rate_accel is None and self._noise is None
+        self.step = self._plain_step() if plain else self._step  # (an instance attribute: the class's step is _step)
         return self._z
 
     def true_pose(self) -> tuple[float, float, float]:
@@ -255,6 +257,57 @@ class MujocoPlant(Plant):
         return fx, fy, tau
 
     def step(self, k, u0, u1):
+        """Hold ``(u0, u1)`` over control step ``k``; the fed state after it (module docstring).
+        :meth:`reset` binds the step of the run's configuration in its place."""
+        self.reset()
+        return self.step(k, u0, u1)
+
+    def _plain_step(self):
+        """:meth:`_step` for the common configuration (ground-truth feedback without noise, no
+        wheel-velocity disturbance, no wrench or raw forces, no rate limit): the same arithmetic
+        in the same order, with the per-step objects bound once here (made by :meth:`reset`:
+        the log and the sensor rows are the new run's) and no branch on the configuration."""
+        plant = self
+        chained, drive, theta_max, lim = self._chained, self.drive, self.theta_max, self.state_limit
+        ctrl, act_l, act_r, sens = self._ctrl, self._act_l, self._act_r, self._sens
+        log_row, mj_step, mj_args = self._rows.extend, self._mj_step, self._mj_args
+        warnings, no_warn, root = self._warn.tolist, self._no_warn, self._root.tolist
+        tan = math.tan
+
+        def step(k, u0, u1):
+            plant._fresh = False
+            x, y, th = plant._pose  # the row at t_k: the pose after the last step (= the feedback)
+            v, om = chained_to_unicycle(SCALAR, u0, u1, th) if chained else (u0, u1)  # (8) inverted
+            wl, wr, sat = wheel_commands(SCALAR, v, om, drive)
+            ctrl[act_l] = wl
+            ctrl[act_r] = wr
+            log_row((x, y, th, v, om, wl, wr, sat))
+            try:
+                plant._sens_log[k] = sens  # the sensors, evaluated at the start of the last physics step
+            except IndexError:  # stepped past n_steps: grow the log
+                plant._sens_log = np.concatenate([plant._sens_log, np.empty_like(plant._sens_log)])
+                plant._sens_log[k] = sens
+            mj_step(*mj_args)
+            if warnings() != no_warn:
+                raise RunFailure(warning_reason(mdl.WARNINGS, warnings()), plant._state_dict())
+            x, y, _, w, qx, qy, qz = root()
+            th, up, ok = chassis_pose(SCALAR, x, y, w, qx, qy, qz, lim)
+            if not ok:
+                reason = failure_reason(x, y, up, lim)
+                if reason:  # None: only the tilt is NaN (MuJoCo warns on a NaN state)
+                    raise RunFailure(reason, plant._state_dict())
+            plant._pose = plant._z = z = (x, y, th)
+            plant._theta_fb = th
+            if chained:
+                if not heading_ok(th, theta_max):
+                    raise RunFailure(singularity_reason(theta_max), plant._state_dict())
+                plant._z = z = (x, y, tan(th))
+            return z
+
+        return step
+
+    def _step(self, k, u0, u1):
+        """The general step (every option), :meth:`_plain_step` for the common configuration."""
         self._fresh = False
         th_fb = self._theta_fb
         if self._chained:
