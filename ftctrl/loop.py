@@ -108,8 +108,10 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
     if feed is not None:
         z = feed(z)
     mem = controller.initial_memory()
-    rows: list[tuple] = []
-    append = rows.append
+    names = log_names(controller)
+    ncol = len(names)
+    rows: list[float] = []  # flat, ncol floats a row: list.extend of the row's tuple keeps no tuple per step
+    log_row = rows.extend
     if type(controller).step is Controller.step:  # the default scalar path: the law itself, one call less per step
         law = controller.law
     else:  # a controller with its own scalar step
@@ -117,7 +119,6 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
         def law(t, z0, z1, z2, mem, dt, ops, step=controller.step):
             return step(t, (z0, z1, z2), mem, dt)
     step_p = plant.step
-    names = log_names(controller)
     failure = None
     k = 0
     emitted = 0
@@ -136,27 +137,27 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
                 t = k * dt
                 z0, z1, z2 = z
                 u0, u1, mem_next, sig = law(t, z0, z1, z2, mem, dt, SCALAR)
-                append((t, z0, z1, z2, u0, u1, *sig, *mem))
+                log_row((t, z0, z1, z2, u0, u1, *sig, *mem))
                 z = step_p(k, u0, u1)
                 if feed is not None:
                     z = feed(z)
                 mem = mem_next
-            if observer is not None and len(rows) - emitted >= chunk:
-                emitted = _emit(observer, rows, emitted, len(rows), names, plant, blocks, emitted_cols)
+            if observer is not None and len(rows) // ncol - emitted >= chunk:
+                emitted = _emit(observer, rows, emitted, len(rows) // ncol, names, plant, blocks, emitted_cols)
             if tick is not None:
                 tick((stop - start) * dt)
     except RunFailure as err:
         failure = Failure(err.reason, (k + 1) * dt, err.state)
     except ArithmeticError as err:  # e.g. float overflow inside the control law
         failure = Failure(f"arithmetic error in the controller: {err}", k * dt, dict(zip(controller.state_names, z)))
-        rows = rows[:k]
-    n_rows = len(rows)
+        del rows[k * ncol :]
+    n_rows = len(rows) // ncol
     if observer is not None and emitted < n_rows:
         _emit(observer, rows, emitted, n_rows, names, plant, blocks, emitted_cols)
     if blocks:
         data = np.concatenate(blocks)[:n_rows] if len(blocks) > 1 else blocks[0][:n_rows]
     else:
-        data = np.array(rows, dtype=float).reshape(n_rows, len(names))
+        data = np.array(rows, dtype=float).reshape(n_rows, ncol)
     if failure is None or not n_rows:
         zf, memf, tf = z, mem, n_steps * dt
     else:
@@ -196,8 +197,9 @@ def _assemble(controller, plant, names, data, plant_cols, failure, dt, n_steps, 
 def _emit(observer, rows, start, stop, names, plant, blocks, emitted_cols) -> int:
     if stop <= start:
         return start
-    block = rows if start == 0 and stop == len(rows) else rows[start:stop]  # all of them: no copy of the list
-    data = np.array(block, dtype=float).reshape(stop - start, len(names))
+    ncol = len(names)
+    block = rows if start == 0 and stop * ncol == len(rows) else rows[start * ncol : stop * ncol]  # all: no copy
+    data = np.array(block, dtype=float).reshape(stop - start, ncol)
     blocks.append(data)
     cols = {name: data[:, i] for i, name in enumerate(names)}
     plant_cols = plant.columns(data[:, 1:4], start, stop)

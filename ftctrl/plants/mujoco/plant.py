@@ -189,7 +189,9 @@ class MujocoPlant(Plant):
         self._enc = (float(d.qpos[self.geo.qadr_l]), float(d.qpos[self.geo.qadr_r]))
         # the log, one row per step: x, y, theta, v_cmd, omega_cmd, wheel_cmd_l, wheel_cmd_r,
         # saturated (floats, appended), and the measurement sensors (rows of a preallocated array)
-        self._rows = array("d")  # 8 floats a row, flat: no tuple and float objects kept per step
+        # (a list: list.extend of a tuple is about 7x faster than array("d").extend's, and no tuple
+        # is kept per step; np.array of the flat list is the one conversion, in columns())
+        self._rows: list = []  # 8 floats a row, flat
         self._extra_rows: list[tuple] = []  # the extra_columns of each row
         self._prev_cmd = (0.0, 0.0)  # the wheel set-points of the step before (the rate limit's reference)
         self._sens_log = np.empty((max(self.n_steps, 1), self._sens.shape[0]))
