@@ -52,6 +52,7 @@ def _where_scalar(cond: bool, a: float, b: float) -> float:
 
 
 _TAU = 2.0 * math.pi
+_PI = math.pi
 
 
 def wrap(x):
@@ -59,6 +60,8 @@ def wrap(x):
     ``x - 2 pi round(x / 2 pi)``, then -pi moved to pi. An angle already inside (-pi, pi] is
     returned unchanged, bit for bit (so the chained form's headings, inside (-pi/2, pi/2), are
     never touched); NaN stays NaN."""
+    if x.__class__ is float and -_PI < x <= _PI:  # the common case first (a float inside): unchanged
+        return x
     if not isinstance(x, (float, int)):
         x = np.asarray(x, dtype=float)
         y = x - _TAU * np.round(x / _TAU)

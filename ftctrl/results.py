@@ -7,6 +7,7 @@ directory with a ``summary.json`` holds one complete run.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import platform
@@ -30,13 +31,21 @@ def plugin_records() -> list[dict]:
 
 
 def versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
+    """The versions of Python and the packages a result depends on (a new dict each call)."""
+    return dict(_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str], ...]:
+    # read once a process: importlib.metadata parses each package's METADATA file (about 30 ms
+    # for the six, a few per cent of a 60 s physics run: benchmarks/single_run_speed.py)
+    out = [("python", platform.python_version())]
     for pkg in ("ftctrl", "mujoco", "numpy", "pyarrow", "rerun-sdk", "pyyaml"):
         try:
-            out[pkg] = metadata.version(pkg)
+            out.append((pkg, metadata.version(pkg)))
         except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
+            out.append((pkg, "not installed"))
+    return tuple(out)
 
 
 def _clean(value):
