@@ -59,6 +59,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _docs import write_section  # noqa: E402
 
 from ftctrl import cli, controllers, loop, runner, scenario  # noqa: E402
 from ftctrl.disturbances import PRESETS  # noqa: E402
@@ -72,6 +75,7 @@ DRIVE = ("baseline_aicardi1995", ("initial.x=80", "initial.y=40"))
 PAPER = ("physics_case1_anftsmc", ())
 RATIOS = ((2e-3, 2), (1e-3, 1))  # control_dt, physics steps per control step (the model's 1 ms timestep)
 TARGETS = {2: 0.6, 1: 0.5}
+BATCH_TARGET = 0.5  # the batched ideal plant with its metrics against the numba loop
 BATCH, BATCH_STEPS, BATCH_DT = 1000, 6000, 1e-3
 
 
@@ -290,6 +294,54 @@ def batch_rows(reps):
     return out
 
 
+# --- docs/benchmarks.md ---------------------------------------------------------------------------
+def _yes(ok: bool) -> str:
+    return "yes" if ok else "no"
+
+
+def render(record) -> str:
+    """The docs section from the results file: every label's ratios, one table for each comparison."""
+    runs = record["runs"]
+    md = ["## Speed of a single run (issue 22, section 3)", "",
+          "Written by `benchmarks/single_run_speed.py` from benchmarks/results/single_run_speed.json (do not edit by "
+          "hand). Every ratio is measured within one run of the script, its two sides interleaved rep by rep, best of "
+          "the reps; `before` and `after` are two runs (the older checkout's ftctrl, then this one's). wall: ratio of "
+          "the best wall times; cpu: of the best CPU times (`time.process_time`, less sensitive to a loaded machine); "
+          "paired: median of the per-rep wall ratios.", "",
+          "### `ftctrl run` end to end against raw `mj_step` of the same scene, the robot driving", "",
+          "In process: model build, settling, the 60 s run, metrics and result files (no recording); raw: `mj_step` "
+          "once per physics step, the same number of steps, on the run's compiled model with `ctrl` held at the run's "
+          "median driving wheel commands.", "",
+          "| label | scenario | physics steps per control step | rows | failed at [s] | raw [s] | run [s] | wall | cpu "
+          "| paired | target | met (wall, cpu) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        for e in r.get("end_to_end", []):
+            fa = "-" if e["failed_at"] is None else f"{e['failed_at']:.2f}"
+            tg = "-" if e["target"] is None else f"{e['target']:.1f}"
+            met = "-" if e["target"] is None else ", ".join(_yes(e[k] >= e["target"]) for k in ("ratio", "ratio_cpu"))
+            md.append(f"| {r['label']} | {e['scenario']} | {e['physics_steps_per_control']} | {e['rows']} | {fa} | "
+                      f"{e['raw_s']:.3f} | {e['run_s']:.3f} | {e['ratio']:.3f} | {e['ratio_cpu']:.3f} | "
+                      f"{e['ratio_paired_median']:.3f} | {tg} | {met} |")
+    md += ["", "### The batched ideal plant against a numba per-member loop of the same law", "",
+           f"ANFTSMC paper gains on (9), case 1 disturbance, {BATCH:,} members from random initial poses, "
+           f"{BATCH_STEPS:,} steps of {BATCH_DT:g} s (past the switch at T1 = 4 s); numpy: `loop._batch_loop` alone; "
+           "with metrics: `runner.run_ideal_batch_metrics` (scenario, plant and every metric streamed); numba: the "
+           "law and RK4 written out in the script (a reference, not a second definition in the package). "
+           f"Target: at least {BATCH_TARGET}.", "",
+           "| label | numpy [s] | with metrics [s] | numba [s] | numpy / numba wall | cpu | with metrics / numba wall "
+           "| cpu | met with metrics (wall, cpu) | max abs dz, numpy vs numba |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in runs:
+        b = r.get("batched_ideal")
+        if b and "numpy_over_numba" in b:
+            md.append(f"| {r['label']} | {b['numpy_s']:.3f} | {b['metrics_s']:.3f} | {b['numba_s']:.3f} | "
+                      f"{b['numpy_over_numba']:.3f} | {b['numpy_over_numba_cpu']:.3f} | {b['metrics_over_numba']:.3f} | "
+                      f"{b['metrics_over_numba_cpu']:.3f} | {_yes(b['metrics_over_numba'] >= BATCH_TARGET)}, "
+                      f"{_yes(b['metrics_over_numba_cpu'] >= BATCH_TARGET)} | {b['max_abs_dz_final']:.3g} |")
+    md += ["", "Runs: " + "; ".join(f"{r['label']}: `{r['command']}` at {r['run_at']}, {r['wall_s']:.0f} s, "
+                                    f"{r['cpus']} CPUs, ftctrl {r['versions']['ftctrl']}" for r in runs) + "."]
+    return "\n".join(md)
+
+
 # --- profile ----------------------------------------------------------------------------------------
 def profile():
     scn = scenario.load(bundled_scenarios()[DRIVE[0]], ["plant=mujoco", "duration=12", "control_dt=0.001", *DRIVE[1]])
@@ -316,9 +368,13 @@ def main() -> int:
     ap.add_argument("--label", default="after", help="names this measurement in the results file (e.g. before)")
     ap.add_argument("--profile", action="store_true", help="print cProfile tables instead of measuring")
     ap.add_argument("--only", choices=("e2e", "batch"), help="measure one comparison only")
+    ap.add_argument("--render", action="store_true", help="only rewrite the docs section from the results file")
     args = ap.parse_args()
     if args.profile:
         profile()
+        return 0
+    if args.render:
+        write_section("single_run_speed", render(json.loads(args.results.read_text())))
         return 0
     t_start = time.perf_counter()
     res = {"label": args.label, "reps": args.reps}
@@ -353,7 +409,8 @@ def main() -> int:
     old = json.loads(args.results.read_text()) if args.results.exists() else {"runs": []}
     old["runs"] = [r for r in old["runs"] if r["label"] != args.label] + [res]
     args.results.write_text(json.dumps(old, indent=1) + "\n")
-    print(f"wrote {args.results} ({res['wall_s']:.0f} s)")
+    write_section("single_run_speed", render(old))  # (the docs beside this file: an older checkout's own)
+    print(f"wrote {args.results} ({res['wall_s']:.0f} s) and its section of docs/benchmarks.md")
     return 0
 
 
