@@ -34,7 +34,9 @@ it) with ``--label before --results`` this checkout's results file.
 Run: ``.venv/bin/python benchmarks/single_run_speed.py [--reps 3] [--label before] [--profile]``
 (numba optional: ``pip install numba``). Prints a table and writes
 benchmarks/results/single_run_speed.json (rows of every ``--label`` kept, the newest replacing
-its own label's). ``--profile`` prints a cProfile of one 12 s run at 1:1 and of the batched loop.
+its own label's) and its section of docs/benchmarks.md (``render``; ``--render`` rewrites only the
+section). ``--profile`` prints a cProfile of one 12 s run at 1:1 and of the batched loop;
+``--only e2e|batch`` measures one comparison.
 """
 
 from __future__ import annotations
