@@ -22,6 +22,11 @@ from .mathops import SCALAR
 from .plants.base import Failure, Plant, RunFailure
 
 
+class BatchStopped(Exception):
+    """A batched run given up at a step because its ``stop`` event was set (an interrupt in the
+    thread that waits for it): no result."""
+
+
 @dataclass
 class Trajectory:
     """Result of one run.
@@ -209,10 +214,11 @@ def _emit(observer, rows, start, stop, names, plant, blocks, emitted_cols) -> in
 
 
 
-def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, flush):
+def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, flush, stop=None):
     """The batched sampled-data loop. Rows are written into a (block_rows, ncol, batch) buffer
     that ``flush(k0, rows, alive)`` receives whenever it fills (and at the end); ``alive``
-    (rows, batch) marks the members that were running at each row."""
+    (rows, batch) marks the members that were running at each row. ``stop``: a
+    ``threading.Event``; once it is set the loop raises :class:`BatchStopped` at its next step."""
     dt = plant.dt
     B = plant.batch
     feed = state_map(plant.state_coordinates, controller.coordinates)
@@ -241,11 +247,11 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
+            if stop is not None and stop.is_set():  # another thread was interrupted (run_batch_metrics)
+                raise BatchStopped(f"stopped at step {k} of {n_steps}")
             u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
-            if not isinstance(u0, np.ndarray):  # a constant input (e.g. A0 before T1) for every member
-                u0 = np.full(B, u0)
-            if not isinstance(u1, np.ndarray):
-                u1 = np.full(B, u1)
+            # a constant input (e.g. A0 before T1) for every member
+            u0, u1 = (u if isinstance(u, np.ndarray) else np.full(B, u) for u in (u0, u1))
             j = k - k0
             row = buf[j]
             alive_buf[j] = alive
@@ -318,13 +324,15 @@ def simulate_batch(controller: Controller, plant, n_steps: int) -> list[Trajecto
     return out
 
 
-def simulate_batch_metrics(controller: Controller, plant, n_steps: int, metrics, block_rows: int = BLOCK_ROWS) -> list[dict]:
+def simulate_batch_metrics(controller: Controller, plant, n_steps: int, metrics, block_rows: int = BLOCK_ROWS,
+                           stop=None) -> list[dict]:
     """Like :func:`simulate_batch` but without a full log: rows stream into ``metrics``
     (a :class:`ftctrl.metrics.BatchMetrics`) block by block, so thousands of long runs fit in
     memory. Returns per member ``{"final": ..., "failure": Failure | None, "metrics": ...}``.
+    ``stop``: a ``threading.Event`` that ends the run early (:class:`BatchStopped`) once set.
     """
     dt = plant.dt
-    final_z, mem, failures, rows_of = _batch_loop(controller, plant, n_steps, block_rows, metrics.update)
+    final_z, mem, failures, rows_of = _batch_loop(controller, plant, n_steps, block_rows, metrics.update, stop)
     out = []
     for b in range(plant.batch):
         if failures[b] is None:

@@ -119,33 +119,50 @@ def make_batch(scn: Scenario, name: str, initials, members=None, nthread: int = 
     return entry.build_batch(scn, initials, dists, members=members, coordinates=coords, nthread=nthread, **options)
 
 
+POLL_S = 0.25  # s: how often the thread waiting for a threaded batch checks for an interrupt
+
+
 def run_batch_metrics(scn: Scenario, name: str, initials, members=None, nthread: int = 0, block_rows: int = BLOCK_ROWS,
                       groups=None, **options) -> list[dict]:
     """Metrics and final states of ``scn`` on plant ``name`` from several initial poses, batched,
     without a full log: per member ``{"final", "failure", "metrics"}``, the metrics equal to
     :func:`run_on`'s for the same trajectory. ``groups``: what :func:`make_batch` returned (built
     outside, e.g. to time the run alone); several groups run in Python threads (a plant's
-    batch may release the GIL while it steps). Results are in the order of ``initials``."""
+    batch may release the GIL while it steps). Results are in the order of ``initials``.
+    An interrupt (``KeyboardInterrupt``, Ctrl-C) while the threads run stops every group at its
+    next step and is raised once they have stopped (not after their whole episodes)."""
     groups = groups if groups is not None else make_batch(scn, name, initials, members, nthread, **options)
     if not isinstance(groups, list):
         groups = [groups]
     if len(groups) == 1:
         return _run_group(scn, groups[0], block_rows)
-    from concurrent.futures import ThreadPoolExecutor
+    import threading
+    from concurrent.futures import ThreadPoolExecutor, wait
 
-    with ThreadPoolExecutor(max_workers=len(groups), thread_name_prefix="ftctrl-batch") as pool:
-        parts = list(pool.map(lambda g: _run_group(scn, g, block_rows), groups))
+    stop = threading.Event()
+    pool = ThreadPoolExecutor(max_workers=len(groups), thread_name_prefix="ftctrl-batch")
+    try:
+        futures = [pool.submit(_run_group, scn, g, block_rows, stop) for g in groups]
+        pending = set(futures)
+        while pending:  # woken every POLL_S: an interrupt lands here even if its signal reached another thread
+            pending = wait(pending, timeout=POLL_S)[1]
+        parts = [f.result() for f in futures]
+    except BaseException:  # the main thread was interrupted (or a group failed): stop the others now
+        stop.set()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)  # each group returns within one step once stop is set
     return [res for part in parts for res in part]
 
 
-def _run_group(scn: Scenario, plant, block_rows: int) -> list[dict]:
+def _run_group(scn: Scenario, plant, block_rows: int, stop=None) -> list[dict]:
     from .loop import log_names
 
     controller = scn.controller.build()
     names = (*log_names(controller), *plant.metric_columns, *plant.step_columns)
     acc = metrics.BatchMetrics(plant.batch, names, scn.control_dt, scn.n_steps, scn.metrics.tolerance,
                                scn.metrics.sigma_tolerance, controller, plant.d_bounds, getattr(plant, "metric_constants", None))
-    out = simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows)
+    out = simulate_batch_metrics(controller, plant, scn.n_steps, acc, block_rows, stop)
     for i, res in enumerate(out):
         res["final"].update(plant.true_final(i))
     return out

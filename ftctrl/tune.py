@@ -26,8 +26,9 @@ Optuna does the search:
   reproducible). The study records what it tunes (controller, preset, gains, suite manifest,
   tasks); a rerun that asks for something else is refused. ``--start-at-preset`` makes a fresh
   study's first trial the preset's own values (``study.enqueue_trial``), so the best found on dev
-  is never below the preset's. Ctrl-C stops the study: the trial in flight is recorded as failed,
-  the files are written from the complete trials, and a rerun resumes.
+  is never below the preset's. Ctrl-C stops the study within one control step of the batch in
+  flight (:mod:`ftctrl.tune_stop`): the trial in flight is recorded as failed, the files are
+  written from the complete trials, one line says so (exit 130), and a rerun resumes.
 
 Written through :mod:`ftctrl.outputs` (kind ``tune``): ``best.yaml`` (the best trial's gains as a
 scenario fragment, and the ``--set`` line for ``ftctrl run``), ``best_preset.py`` (a plug-in that
@@ -44,13 +45,15 @@ import io
 import json
 import math
 import shutil
+import signal
 import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import outputs
+from . import outputs, tune_stop
 from .config import ConfigError
+from .tune_stop import EXIT_INTERRUPTED, STOP, TuneInterrupted, interrupted_line, quiet_interrupted_trials, stop_workers
 
 STUDY_NAME = "ftctrl-tune"
 DB = "study.db"
@@ -172,8 +175,9 @@ def evaluate(spec: TuneSpec, gains: dict, report=None, plugins: tuple[str, ...] 
     work = Path(tempfile.mkdtemp(prefix="ftctrl-tune-"))  # the sweeps' scratch: outside DIR, removed
     try:
         for step, task in enumerate(spec.tasks):
-            records = bench_run.run_tasks(spec.suite, ctrl, "dev", None, work / f"{step}", 1, plugins=plugins,
-                                          tasks=[task])
+            with STOP.simulations():  # where Ctrl-C may cut a trial short (ftctrl.tune_stop)
+                records = bench_run.run_tasks(spec.suite, ctrl, "dev", None, work / f"{step}", 1, plugins=plugins,
+                                              tasks=[task])
             per_task[task] = bench_run.summarize(spec.suite, records)["tasks"][task]
             running = sum(v["composite_mean"] for v in per_task.values()) / len(per_task)
             if report is not None:
@@ -258,11 +262,16 @@ def _worker(spec: TuneSpec, db: str, worker: int, target: int, plugins: tuple[st
 
     from . import plugins as plugins_mod
 
+    tune_stop.worker_signals()  # the parent forwards an interrupt once, as SIGTERM (ftctrl.tune_stop)
     plugins_mod.load_all(plugins)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = open_study(spec, Path(db), worker)
-    study.optimize(_objective(spec, plugins), n_trials=spec.trials,
-                   callbacks=[MaxTrialsCallback(target, states=(TrialState.COMPLETE, TrialState.PRUNED))])
+    try:
+        with quiet_interrupted_trials():
+            study.optimize(_objective(spec, plugins), n_trials=spec.trials, callbacks=[
+                MaxTrialsCallback(target, states=(TrialState.COMPLETE, TrialState.PRUNED)), STOP.callback])
+    except KeyboardInterrupt:  # recorded as a failed trial by Optuna
+        raise SystemExit(EXIT_INTERRUPTED) from None
 
 
 def run(spec: TuneSpec, out: str | Path, overwrite: bool = False, plugins: tuple[str, ...] = (),
@@ -291,25 +300,34 @@ def run(spec: TuneSpec, out: str | Path, overwrite: bool = False, plugins: tuple
 
             base = controllers.get(spec.controller).presets[spec.preset]
             study.enqueue_trial({g.name: getattr(base, g.name) for g in spec.gains})
-        if spec.workers == 1:
-            from optuna.study import MaxTrialsCallback
+        procs: list = []
+        try:
+            if spec.workers == 1:
+                from optuna.study import MaxTrialsCallback
 
-            try:
-                study.optimize(_objective(spec, plugins), n_trials=spec.trials,
-                               callbacks=[MaxTrialsCallback(target, states=finished), _Printer(quiet, spec)])
-            except KeyboardInterrupt:  # the study keeps its trials; write what the complete ones give, then stop
-                if study.get_trials(states=(TrialState.COMPLETE,)):
-                    write_outputs(od, optuna.load_study(study_name=STUDY_NAME, storage=storage(db)), spec, before)
-                raise
-        else:
-            import multiprocessing as mp
+                with quiet_interrupted_trials(), tune_stop.taking(signal.SIGINT):
+                    study.optimize(_objective(spec, plugins), n_trials=spec.trials, callbacks=[
+                        MaxTrialsCallback(target, states=finished), _Printer(quiet, spec), STOP.callback])
+                if STOP.requested:  # noted between trials: the study stopped after the one in flight
+                    raise KeyboardInterrupt
+            else:
+                import multiprocessing as mp
 
-            ctx = mp.get_context("spawn")
-            procs = [ctx.Process(target=_worker, args=(spec, str(db), k, target, plugins)) for k in range(spec.workers)]
-            for p in procs:
-                p.start()
-            for p in procs:
-                p.join()
+                ctx = mp.get_context("spawn")
+                procs = [ctx.Process(target=_worker, args=(spec, str(db), k, target, plugins)) for k in range(spec.workers)]
+                for p in procs:
+                    p.start()
+                for p in procs:
+                    p.join()
+        except KeyboardInterrupt:  # the study keeps its trials; write what the complete ones give, then stop
+            stop_workers(procs)
+            study = optuna.load_study(study_name=STUDY_NAME, storage=storage(db))
+            counts = {k: len(study.get_trials(states=(st,))) for k, st in (("complete", TrialState.COMPLETE),
+                                                                            ("pruned", TrialState.PRUNED))}
+            if counts["complete"]:
+                write_outputs(od, study, spec, before)
+            raise TuneInterrupted(interrupted_line(out / DB, counts, bool(counts["complete"]))) from None
+        if procs:
             bad = [p.exitcode for p in procs if p.exitcode != 0]
             if bad:
                 raise ConfigError(f"--out {out}", f"!{len(bad)} of {spec.workers} tune workers failed (exit {bad[0]}); "

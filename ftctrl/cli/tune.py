@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from ..config import ConfigError
 from .common import positive_int, quiet_arg
 
@@ -27,6 +29,7 @@ def add_parser(sub) -> None:
 
 def cmd_tune(args) -> int:
     from ..tune import DB, run, spec_from_args
+    from ..tune_stop import EXIT_INTERRUPTED, TuneInterrupted
 
     spec = spec_from_args(args.controller, args.suite, args.tasks, args.trials, args.workers, args.seed, args.gains,
                           args.preset_name, args.start_at_preset)
@@ -34,7 +37,11 @@ def cmd_tune(args) -> int:
         import optuna  # noqa: F401
     except ImportError:
         raise ConfigError("tune", "!needs Optuna: pip install 'ftctrl[tune]'", source="command line") from None
-    doc = run(spec, args.out, args.overwrite, tuple(args.plugin_specs), args.quiet)
+    try:
+        doc = run(spec, args.out, args.overwrite, tuple(args.plugin_specs), args.quiet)
+    except TuneInterrupted as err:  # Ctrl-C: the study is kept, resumable; one line (ftctrl.tune_stop)
+        print(err, file=sys.stderr)
+        return EXIT_INTERRUPTED
     b, t = doc["best"], doc["trials"]
     print(f"study {args.out}/{DB}: {t['total']} trials ({t['complete']} complete, {t['pruned']} pruned, "
           f"{t['failed']} failed; {t['this_session']} this run)")
