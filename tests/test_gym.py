@@ -158,11 +158,28 @@ def test_a_built_in_controller_through_the_env_equals_the_bench_episode_exactly(
         assert task != "easy" or all(r["success"] for r in recs)  # it settles: the scores compared are not all 0
 
 
+def test_the_mujoco_env_equals_the_bench_episode_bit_for_bit_where_the_bench_runs_it_alone(tmp_path):
+    # a robot task (odometry, noise, body-speed disturbances) with one dev seed: ftctrl bench runs
+    # a group of one on the single plant (sweep.runs.run_task), as the env does: its record
+    # (metrics, scores) and final state equal the bench's with ==
+    p = tmp_path / "gymrobot1.yaml"
+    p.write_text(ROBOT.replace("dev_seeds: [1, 2]", "dev_seeds: [2]"))
+    s, recs, finals = _bench(str(p), "aicardi1995/robot", tmp_path / "b", "robot_short")
+    env = StabilizeEnv("robot_short", str(p))
+    pol = ControllerPolicy(env, "aicardi1995/robot")
+    rec, _ = rollout(env, pol, seed=2)
+    assert {k: rec[k] for k in KEYS} == {k: recs[0][k] for k in KEYS}
+    assert all(rec["final"][k] == finals[0][k] for k in ("x", "y", "theta"))
+    assert rec["status"] == "ok" and rec["energy_body"] > 0.0  # a run that moved: the compared numbers are not 0
+
+
 def test_the_mujoco_env_equals_the_single_run_exactly_and_the_batched_bench_within_a_bound(robot_suite, tmp_path):
     # MuJoCo: the env drives the single plant (MujocoPlant), so it equals `ftctrl run` of the
-    # episode's scenario bit for bit. ftctrl bench runs MuJoCo tasks on the batched plant, whose
-    # numpy array maths and block-wise metric sums differ from the single plant in the last bits
-    # (tests/test_physics.py bounds batch against single runs at rel 1e-7): here bounded.
+    # episode's scenario bit for bit. ftctrl bench runs a group of two or more MuJoCo episodes on
+    # the batched plant: its physics is the single plant's bit for bit, but the batched control
+    # law (numpy: x ** 0.5 is sqrt, Python floats: the C library's pow) and the metric sums
+    # (row by row per block for two or more members, pairwise for one) differ in the last bits
+    # (benchmarks/batch_exactness.py, benchmarks/results/batch_exactness.json): here bounded.
     s, recs, finals = _bench(robot_suite, "aicardi1995/robot", tmp_path, "robot_short")
     env = StabilizeEnv("robot_short", robot_suite)
     pol = ControllerPolicy(env, "aicardi1995/robot")

@@ -1,0 +1,117 @@
+"""Where a suite episode's result depends on how it is run: one by one (``ftctrl run``, the Gym env,
+``ftctrl bench`` for a task it does not batch) or batched with 0, 1 or more other episodes.
+
+For the first ``--episodes`` dev episodes of each task, each episode is run (1) on its own
+(``runner.run``: the scalar law, ``metrics.compute``), (2) as a batch of one and (3) in one
+batch with the others (``runner.run_batch_metrics``, one thread: the vectorised law, the
+streamed metrics), and the final pose and the scored metrics are compared bit for bit. Two
+causes are counted on the single run's own trajectory, so that they are not confused with
+physics:
+
+- ``law``: control steps where the controller's scalar law (Python floats) and its batched law
+  (numpy arrays) give different inputs for the same fed state: Python's ``x ** 0.5`` and
+  ``x ** 2.0`` call the C library's ``pow``, numpy's call ``sqrt`` and ``x * x``;
+- ``sums``: ``energy_body`` summed over the whole signal pairwise (``metrics.compute``, a batch of
+  one) against row by row in blocks of 100 (a batch of two or more: numpy reduces a (rows,
+  members) block row by row).
+
+Prints a table and writes benchmarks/results/batch_exactness.json. Run:
+``.venv/bin/python benchmarks/batch_exactness.py [--quick]`` (``--quick``: 3 s episodes, 2 tasks).
+Nothing here is timed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from ftctrl import runner  # noqa: E402
+from ftctrl.bench import run as bench_run  # noqa: E402
+from ftctrl.bench import seeds, suite  # noqa: E402
+
+OUT = ROOT / "benchmarks" / "results" / "batch_exactness.json"
+KEYS = ("settling_time", "final_window_error", "energy_body", "tv_body")
+TASKS = ("ideal_clean", "robot_clean", "robot_body_disturbance", "robot_low_friction_payload")
+
+
+def _same(a: dict, b: dict) -> bool:
+    return all(a.get(k) == b.get(k) for k in KEYS)
+
+
+def _law_steps(scn, traj) -> int:
+    """Steps where the scalar and the batched law differ on the single run's fed states."""
+    ctrl = scn.controller.build()
+    z = [traj.columns[n] for n in ctrl.state_names]
+    mem = [traj.columns[n] for n in ctrl.memory_names]
+    t = traj.columns["t"]
+    n = 0
+    for k in range(len(t)):  # time-dependent laws: each row at its own t
+        ua, ub, _, _ = ctrl.step(float(t[k]), (float(z[0][k]), float(z[1][k]), float(z[2][k])),
+                                 tuple(float(m[k]) for m in mem), scn.control_dt)
+        va, vb, _, _ = ctrl.step_batch(float(t[k]), tuple(np.array([c[k]]) for c in z),
+                                       tuple(np.array([m[k]]) for m in mem), scn.control_dt)
+        n += (ua != np.ravel(va)[0]) or (ub != np.ravel(vb)[0])
+    return int(n)
+
+
+def _sums(traj) -> bool:
+    """Whether energy_body's pairwise whole-signal sum differs from the row-by-row block sum."""
+    c = traj.columns
+    if "v_cmd" not in c:
+        return False
+    q = c["v_cmd"] * c["v_cmd"], c["omega_cmd"] * c["omega_cmd"]
+    pairwise = q[0].sum() + q[1].sum()
+    blocks = 0.0
+    for r in range(0, len(q[0]), 100):
+        blocks += float(np.cumsum(q[0][r:r + 100])[-1]) + float(np.cumsum(q[1][r:r + 100])[-1])
+    return bool(pairwise != blocks)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--episodes", type=int, default=4)
+    ap.add_argument("--controllers", default="aicardi1995/robot,anftsmc/bench_tuned")
+    args = ap.parse_args()
+    s = suite.load("default")
+    tasks = TASKS[:2] if args.quick else TASKS
+    rows = []
+    for ctrl in args.controllers.split(","):
+        for name in tasks:
+            task = next(t for t in s.tasks if t.name == name)
+            base, common = bench_run.task_base(s, task, bench_run.controller_spec(ctrl))
+            extra = {"duration": 3.0} if args.quick else {}
+            scns = [bench_run.episode_scenario(s, task, base, {**common, **e.overrides(), **extra})
+                    for e in seeds.episodes(s, task, "dev")[: args.episodes]]
+            ics = [(c.initial.x, c.initial.y, c.initial.theta) for c in scns]
+            plant = task.plant
+            together = runner.run_batch_metrics(scns[0], plant, ics, members=scns, nthread=1)
+            row = {"controller": ctrl, "task": name, "episodes": len(scns), "single_vs_batch": 0, "single_vs_alone": 0,
+                   "alone_vs_batch": 0, "final_differs": 0, "law_steps": 0, "sums_differ": 0}
+            for i, scn in enumerate(scns):
+                one = runner.run(scn)[0]
+                alone = runner.run_batch_metrics(scn, plant, [ics[i]], members=[scn], nthread=1)[0]
+                m1, ma, mb = one.metrics, alone["metrics"], together[i]["metrics"]
+                row["single_vs_batch"] += not _same(m1, mb)
+                row["single_vs_alone"] += not _same(m1, ma)
+                row["alone_vs_batch"] += not _same(ma, mb)
+                row["final_differs"] += any(one.trajectory.final[k] != together[i]["final"][k] for k in ("x", "y", "theta"))
+                row["law_steps"] += _law_steps(scn, one.trajectory)
+                row["sums_differ"] += _sums(one.trajectory)
+            rows.append(row)
+            print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
+    doc = {"what": __doc__.splitlines()[0], "quick": args.quick, "keys_compared": KEYS, "rows": rows,
+           "numpy": np.__version__}
+    OUT.write_text(json.dumps(doc, indent=1) + "\n")
+    print(f"wrote {OUT.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
