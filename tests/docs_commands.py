@@ -206,7 +206,7 @@ _BA = "ftctrl bench run aicardi1995/robotarium --suite smoke --out results/bench
 _BN = "ftctrl bench run anftsmc/tuned --suite smoke --out results/bench-anftsmc"
 _GP = "ftctrl bench run --policy examples/gym_policy.py:policy --suite smoke --out results/bench-policy"
 _TP = "ftctrl tune posq --suite smoke --tasks ideal_clean --gains K_v,K_alpha --trials 3 --out results/tune-posq"
-_TA = ("ftctrl tune anftsmc/physics --suite default --tasks robot_clean,robot_body_disturbance "
+_TA = ("ftctrl tune anftsmc/bench_tuned --suite default --tasks robot_clean,robot_body_disturbance "
        "--gains T1,h1,h2,a,K2,boundary_layer --start-at-preset --trials 10 --seed 1 --workers 1 "
        "--preset-name bench_tuned --out results/tune-anftsmc-robot")
 REGISTRY: dict[str, Doc] = {
@@ -237,8 +237,8 @@ REGISTRY: dict[str, Doc] = {
     _TP.replace("--trials 3", "--trials 2"): Doc("fast", 0, after=(_TP,), output=("5 trials",)),
     "ftctrl bench run posq/tune_best --plugin results/tune-posq/best_preset.py --suite smoke --out results/bench-posq-tuned":
         Doc("fast", 0, after=(_TP,), files=("results/bench-posq-tuned/bench.json",)),
-    _TA: Doc("not run", why="the robot study: 10 trials of two MuJoCo tasks, about 35 min of CPU on the shared 2-core "
-             "machine; its record is benchmarks/results/tune_anftsmc_robot/"),
+    _TA: Doc("not run", why="the robot study: 4 runs of 10 trials of two MuJoCo tasks, about 19 min on the shared "
+             "2-core machine; its record is benchmarks/results/tune_anftsmc_robot/"),
     "ftctrl bench run anftsmc/bench_tuned --out results/bench-anftsmc-bench_tuned": Doc(
         "not run", why="the default suite: minutes of CPU; benchmarks/board.py runs it for the board"),
     ("ftctrl bench run anftsmc/bench_tuned --split test --salt-file /root/.ftctrl/test-salt "

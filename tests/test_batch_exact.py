@@ -13,7 +13,8 @@ import pytest
 from ftctrl import plants, runner, scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-SETS = ["plant=mujoco", "duration=0.4", "controller.name=aicardi1995", "controller.preset=robot", "mujoco.feedback=odometry", "mujoco.noise.position_std=0.005",
+SETS = ["plant=mujoco", "duration=0.4", "controller.name=aicardi1995", "controller.preset=robot",
+        "mujoco.feedback=odometry", "mujoco.noise.position_std=0.005",
         "mujoco.noise.heading_std=0.005", "mujoco.noise.seed=3", "mujoco.disturbance_mapping=body"]
 
 

@@ -165,23 +165,29 @@ RECORD = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "tune_
 
 
 def test_the_committed_bench_tuned_preset_is_the_study_s_best_trial():
-    """anftsmc/bench_tuned is the robot study's best trial over its base preset, gain for gain, and
-    the study record agrees with its own history."""
+    """anftsmc/bench_tuned is the robot study's best trial over physics (the gains not searched),
+    gain for gain; the study started at the previous study's best (suite-1.0/), and each record
+    agrees with its own history."""
     import dataclasses
 
     doc = json.loads((RECORD / "tune.json").read_text())
+    old = json.loads((RECORD / "suite-1.0" / "tune.json").read_text())
     cls = controllers.get("anftsmc")
-    assert doc["controller"] == "anftsmc" and doc["preset"] == "physics"
-    assert cls.presets["bench_tuned"] == dataclasses.replace(cls.presets[doc["preset"]], **doc["best"]["gains"])
-    rows = list(csv.DictReader((RECORD / "history.csv").open()))
-    done = [r for r in rows if r["state"] == "COMPLETE"]
-    assert len(done) == doc["trials"]["complete"]
-    best = max(done, key=lambda r: float(r["value"]))
-    assert int(best["number"]) == doc["best"]["number"] and float(best["value"]) == doc["best"]["value"]
-    assert doc["best"]["value"] == pytest.approx(sum(v["composite_mean"] for v in doc["best"]["tasks"].values())
-                                                 / len(doc["tasks"]), rel=1e-12)
-    first = rows[0]  # --start-at-preset: trial 0 is the base preset itself
-    assert all(float(first[g]) == getattr(cls.presets["physics"], g) for g in doc["gains"])
+    assert doc["controller"] == old["controller"] == "anftsmc"
+    assert doc["preset"] == "bench_tuned" and old["preset"] == "physics" and doc["gains"] == old["gains"]
+    assert cls.presets["bench_tuned"] == dataclasses.replace(cls.presets["physics"], **doc["best"]["gains"])
+    for rec, d in ((RECORD, doc), (RECORD / "suite-1.0", old)):
+        rows = list(csv.DictReader((rec / "history.csv").open()))
+        done = [r for r in rows if r["state"] == "COMPLETE"]
+        assert len(done) == d["trials"]["complete"]
+        best = max(done, key=lambda r: float(r["value"]))
+        assert int(best["number"]) == d["best"]["number"] and float(best["value"]) == d["best"]["value"]
+        assert d["best"]["value"] == pytest.approx(sum(v["composite_mean"] for v in d["best"]["tasks"].values())
+                                                   / len(d["tasks"]), rel=1e-12)
+    first = list(csv.DictReader((RECORD / "history.csv").open()))[0]  # --start-at-preset: the previous best
+    assert all(float(first[g]) == old["best"]["gains"][g] for g in doc["gains"])
+    old_first = list(csv.DictReader((RECORD / "suite-1.0" / "history.csv").open()))[0]
+    assert all(float(old_first[g]) == getattr(cls.presets["physics"], g) for g in old["gains"])
 
 
 def test_docs_quote_the_study_and_the_scores_as_recorded():
@@ -192,7 +198,7 @@ def test_docs_quote_the_study_and_the_scores_as_recorded():
     doc = json.loads((RECORD / "tune.json").read_text())
     rows = list(csv.DictReader((RECORD / "history.csv").open()))
     assert f"dev score on the two tasks {doc['best']['value']:.3f}" in text
-    assert f"against {float(rows[0]['value']):.3f} for `physics` (trial 0" in text
+    assert f"against {float(rows[0]['value']):.3f} for the previous `bench_tuned` (trial 0" in text
     assert f"{doc['trials']['complete']} complete trials" in text
     spec = importlib.util.spec_from_file_location("tune_robot", root / "benchmarks" / "tune_robot.py")
     mod = importlib.util.module_from_spec(spec)

@@ -64,15 +64,17 @@ class ANFTSMC(SwitchingController):
         # the sample-rate chattering the servos cannot follow. Used by the physics scenarios.
         "physics": ANFTSMCGains(a=0.5, h2=2.0, h1=0.5, boundary_layer=0.05),
         # NOT the paper's values: found by `ftctrl tune` (docs/tune.md, "ANFTSMC tuned for the robot"),
-        # "physics" with six gains searched on the default suite's dev seeds of robot_clean and
-        # robot_body_disturbance (8 episodes each): 8 complete trials (TPE seed 1, its first 10 are
-        # random: a seeded random search; the 1st is "physics" itself, dev score 0.109), best trial 7,
-        # dev score 0.156 (robot_clean 0.312, 5/8 settled; robot_body_disturbance 0.000). Study:
-        # benchmarks/results/tune_anftsmc_robot/. Command: ftctrl tune anftsmc/physics --suite default
-        # --tasks robot_clean,robot_body_disturbance --gains T1,h1,h2,a,K2,boundary_layer --start-at-preset
-        # --trials 10 --seed 1 --workers 1 --preset-name bench_tuned (stopped after 8 trials: CPU budget).
-        "bench_tuned": ANFTSMCGains(a=1.5821899961194195, h2=0.055087349761003664, h1=4.163597226075319,
-                                    boundary_layer=0.07133407671882765, T1=8.55151020449742, K2=4.786800508662936),
+        # six gains searched on the default suite 1.1's dev seeds of robot_clean and
+        # robot_body_disturbance (8 episodes each), starting from the previous bench_tuned (the
+        # best of an 8-trial random start on suite 1.0, "physics" below it): 40 trials (TPE seed 1,
+        # 4 runs of --trials 10), 34 complete, 6 pruned; best trial 33, dev score 0.116
+        # (robot_clean 0.231, 4/8 settled; robot_body_disturbance 0.000) against 0.062 for the
+        # previous gains (trial 0). Study: benchmarks/results/tune_anftsmc_robot/. Command:
+        # ftctrl tune anftsmc/bench_tuned --suite default --tasks robot_clean,robot_body_disturbance
+        # --gains T1,h1,h2,a,K2,boundary_layer --start-at-preset --trials 10 --seed 1 --workers 1
+        # --preset-name bench_tuned (run 4 times on one --out).
+        "bench_tuned": ANFTSMCGains(a=1.7543441499620631, h2=0.9911719866258343, h1=0.25706974377533376,
+                                    boundary_layer=0.27142332013341386, T1=8.502449734576654, K2=1.049072647293005),
     }
     # ftctrl tune's search space: the switching gains (nftsmc.SWITCHING_TUNABLE: A0, T1 and c0, c1,
     # c2 of (10)/(40), h1 and h2 of (20), a and b of (17), K2 of (41), the boundary-layer width)

@@ -1,14 +1,14 @@
-# written by ftctrl tune: the best trial of 8 complete trials on suite default (dev split), tasks robot_clean, robot_body_disturbance; dev score 0.1560.
+# written by ftctrl tune: the best trial of 34 complete trials on suite default (dev split), tasks robot_clean, robot_body_disturbance; dev score 0.1156.
 # A scenario fragment (merge it into a scenario), or on the command line:
-#   ftctrl run SCENARIO --set controller.name=anftsmc --set controller.preset=physics --set 'controller.gains={T1: 8.55151020449742, h1: 4.163597226075319, h2: 0.055087349761003664, a: 1.5821899961194195, K2: 4.786800508662936, boundary_layer: 0.07133407671882765}'
+#   ftctrl run SCENARIO --set controller.name=anftsmc --set controller.preset=bench_tuned --set 'controller.gains={T1: 8.502449734576654, h1: 0.25706974377533376, h2: 0.9911719866258343, a: 1.7543441499620631, K2: 1.049072647293005, boundary_layer: 0.27142332013341386}'
 # On the scored suite: ftctrl bench run anftsmc/bench_tuned --plugin best_preset.py
 controller:
   name: anftsmc
-  preset: physics
+  preset: bench_tuned
   gains:
-    T1: 8.55151020449742
-    h1: 4.163597226075319
-    h2: 0.055087349761003664
-    a: 1.5821899961194195
-    K2: 4.786800508662936
-    boundary_layer: 0.07133407671882765
+    T1: 8.502449734576654
+    h1: 0.25706974377533376
+    h2: 0.9911719866258343
+    a: 1.7543441499620631
+    K2: 1.049072647293005
+    boundary_layer: 0.27142332013341386

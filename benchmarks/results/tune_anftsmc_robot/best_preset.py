@@ -1,8 +1,8 @@
 """Written by ftctrl tune: a plug-in that adds the study's best gains as the preset
-``anftsmc/bench_tuned`` (physics with 6 gains replaced).
+``anftsmc/bench_tuned`` (bench_tuned with 6 gains replaced).
 
-Study: 8 complete trials, 0 pruned, suite default
-(dev split), tasks robot_clean, robot_body_disturbance; best trial 7, dev score 0.156017.
+Study: 34 complete trials, 6 pruned, suite default
+(dev split), tasks robot_clean, robot_body_disturbance; best trial 33, dev score 0.115591.
 Use: ``ftctrl bench run anftsmc/bench_tuned --plugin best_preset.py [--split test --salt-file FILE]``.
 """
 
@@ -11,14 +11,14 @@ import dataclasses
 from ftctrl import controllers
 from ftctrl.controllers import RobotScaled
 
-NAME, BASE, PRESET = 'anftsmc', 'physics', 'bench_tuned'
+NAME, BASE, PRESET = 'anftsmc', 'bench_tuned', 'bench_tuned'
 GAINS = {
-    'T1': 8.55151020449742,
-    'h1': 4.163597226075319,
-    'h2': 0.055087349761003664,
-    'a': 1.5821899961194195,
-    'K2': 4.786800508662936,
-    'boundary_layer': 0.07133407671882765,
+    'T1': 8.502449734576654,
+    'h1': 0.25706974377533376,
+    'h2': 0.9911719866258343,
+    'a': 1.7543441499620631,
+    'K2': 1.049072647293005,
+    'boundary_layer': 0.27142332013341386,
 }
 
 _cls = controllers.get(NAME)
