@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 
 from ftctrl import runner  # noqa: E402
 from ftctrl.bench import run as bench_run  # noqa: E402
-from ftctrl.bench import seeds, suite  # noqa: E402
+from ftctrl.bench import suite  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "batch_exactness.json"
 KEYS = ("settling_time", "final_window_error", "energy_body", "tv_body")
@@ -74,6 +74,17 @@ def _sums(traj) -> bool:
     return bool(pairwise != blocks)
 
 
+def table(doc: dict) -> str:
+    """The Markdown table docs/gym.md shows (tests/test_gym.py checks it is there, as written here)."""
+    from ftctrl.tables import markdown_table
+
+    head = ["controller", "task", "episodes", "single != batched", "single != batch of one", "batch of one != batched",
+            "final pose differs", "law: steps that differ", "energy sums differ"]
+    body = [[f"`{r['controller']}`", f"`{r['task']}`", r["episodes"], r["single_vs_batch"], r["single_vs_alone"],
+             r["alone_vs_batch"], r["final_differs"], r["law_steps"], r["sums_differ"]] for r in doc["rows"]]
+    return markdown_table(head, body)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -86,10 +97,11 @@ def main() -> None:
     for ctrl in args.controllers.split(","):
         for name in tasks:
             task = next(t for t in s.tasks if t.name == name)
-            base, common = bench_run.task_base(s, task, bench_run.controller_spec(ctrl))
+            spec = bench_run.controller_spec(ctrl)
+            base, _ = bench_run.task_base(s, task, spec)
             extra = {"duration": 3.0} if args.quick else {}
-            scns = [bench_run.episode_scenario(s, task, base, {**common, **e.overrides(), **extra})
-                    for e in seeds.episodes(s, task, "dev")[: args.episodes]]
+            _, runnable, _, _ = bench_run.plan_task(s, task, spec, "dev", None)  # the controller's domain
+            scns = [bench_run.episode_scenario(s, task, base, {**ov, **extra}) for _, ov in runnable[: args.episodes]]
             ics = [(c.initial.x, c.initial.y, c.initial.theta) for c in scns]
             plant = task.plant
             together = runner.run_batch_metrics(scns[0], plant, ics, members=scns, nthread=1)
@@ -110,6 +122,7 @@ def main() -> None:
     doc = {"what": __doc__.splitlines()[0], "quick": args.quick, "keys_compared": KEYS, "rows": rows,
            "numpy": np.__version__}
     OUT.write_text(json.dumps(doc, indent=1) + "\n")
+    print(table(doc))
     print(f"wrote {OUT.relative_to(ROOT)}")
 
 

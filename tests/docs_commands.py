@@ -388,6 +388,7 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--salt-file FILE] [--keep DIR [--reuse]] "
     "[--text-only]": _bench(),
     ".venv/bin/python benchmarks/tune_robot.py --keep DIR [--salt-file FILE]": _bench(),
+    ".venv/bin/python benchmarks/batch_exactness.py [--quick]": _bench("about 20 min of CPU"),
     ".venv/bin/python benchmarks/viewer_screenshots.py": Doc("not run", why="needs the rerun viewer and mesa-vulkan-drivers; "
                                                              "rewrites docs/figures/viewer/"),
     ".venv/bin/python benchmarks/progress_overhead.py [--quick]": _bench(),
