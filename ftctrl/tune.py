@@ -305,10 +305,10 @@ def run(spec: TuneSpec, out: str | Path, overwrite: bool = False, plugins: tuple
             if spec.workers == 1:
                 from optuna.study import MaxTrialsCallback
 
-                with quiet_interrupted_trials(), tune_stop.taking(signal.SIGINT):
+                with quiet_interrupted_trials(), tune_stop.taking(signal.SIGINT) as noted:
                     study.optimize(_objective(spec, plugins), n_trials=spec.trials, callbacks=[
                         MaxTrialsCallback(target, states=finished), _Printer(quiet, spec), STOP.callback])
-                if STOP.requested:  # noted between trials: the study stopped after the one in flight
+                if noted["requested"]:  # noted between trials: the study stopped after the one in flight
                     raise KeyboardInterrupt
             else:
                 import multiprocessing as mp

@@ -96,18 +96,22 @@ STOP = StopRequest()
 
 @contextmanager
 def taking(signum: int):
-    """Within the block, ``signum`` goes to :data:`STOP` (in the main thread only: elsewhere a no-op)."""
+    """Within the block, ``signum`` goes to :data:`STOP` (in the main thread only: elsewhere a no-op).
+    Yields a dict whose ``"requested"`` says, after the block, whether an interrupt was noted;
+    :data:`STOP` is cleared on the way out (a later evaluation in this process runs)."""
     import threading
 
+    noted = {"requested": False}
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield noted
         return
     STOP.requested = False
     old = signal.signal(signum, STOP.handler)
     try:
-        yield
+        yield noted
     finally:
         signal.signal(signum, old)
+        noted["requested"], STOP.requested = STOP.requested, False
 
 
 def worker_signals() -> None:

@@ -115,3 +115,34 @@ def test_ctrl_c_in_ftctrl_tune_prints_one_line_exits_130_and_the_study_resumes(t
     assert cli.main([*argv, "--trials", "1", "-q"]) == 0
     st = optuna.load_study(study_name=tune_mod.STUDY_NAME, storage=tune_mod.storage(out / tune_mod.DB))
     assert len(st.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))) == len(done) + 1
+
+
+def test_an_interrupt_outside_the_simulations_is_noted_and_raised_where_it_is_safe():
+    # outside a trial's simulations (Optuna's sampler, its SQLite writes) the first interrupt is
+    # only noted: the study stops after the trial in flight, or the next trial's simulations
+    # raise it before they start; a second one raises at once; inside the simulations at once
+    from ftctrl.tune_stop import StopRequest
+
+    class Study:
+        stopped = False
+
+        def stop(self):
+            self.stopped = True
+
+    s = StopRequest()
+    with s.simulations():
+        with pytest.raises(KeyboardInterrupt):
+            s.handler(signal.SIGINT, None)
+    s = StopRequest()
+    s.handler(signal.SIGINT, None)  # noted, not raised
+    study = Study()
+    s.callback(study, None)
+    assert s.requested and study.stopped
+    with pytest.raises(KeyboardInterrupt):
+        with s.simulations():
+            pass
+    with pytest.raises(KeyboardInterrupt):
+        s.handler(signal.SIGINT, None)  # the second Ctrl-C
+    quiet = StopRequest()
+    quiet.callback(study := Study(), None)
+    assert not study.stopped
