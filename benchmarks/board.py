@@ -34,7 +34,7 @@ README = ROOT / "README.md"
 BEGIN, END = "<!-- begin leaderboard -->", "<!-- end leaderboard -->"
 TOP = 5
 # Scored on the held-out test split as well (with --salt-file): the preset tuned on the dev seeds and
-# the preset its study started from, so that a dev score bought by fitting the public seeds shows
+# the preset whose unsearched gains it keeps (docs/tune.md), so that a dev score bought by fitting the public seeds shows
 # (the printed anftsmc/paper scores 0 on every dev task: nothing to over-fit).
 TEST_ENTRIES = ("anftsmc/bench_tuned", "anftsmc/physics")
 # Presets added since the committed record was generated (the next full run puts them on the board;
