@@ -214,10 +214,20 @@ def test_panels_are_readable_and_a_failure_is_marked(tmp_path):
     assert data["/series/chained/failure/mujoco"]["SeriesPoints:names"][-1][1] == [name]
     assert data["/world/mujoco/failure"]["Points3D:labels"][-1][1] == [name]
     # the robot's own label sits above it and goes when the failure's marker takes over
-    shown = {p: data[f"/world/{p}/robot/label"]["Points3D:show_labels"] for p in ("ideal", "mujoco")}
-    assert [v for _, v in shown["ideal"]] == [True] or [v for _, v in shown["ideal"]] == [[True]]
+    shown = {p: sorted(data[f"/world/{p}/robot/label"]["Points3D:show_labels"], key=lambda r: r[0]) for p in ("ideal", "mujoco")}
+    assert all(str(v) in ("True", "[True]") for _, v in shown["ideal"])
     assert str(shown["mujoco"][-1][1]) in ("False", "[False]")
     assert shown["mujoco"][-1][0] * 1e-9 == pytest.approx(fail_t)
+    # labels clear of the chassis as the default eye sees it: a label is drawn at a fixed pixel size
+    # below its point, so the point stands higher in a larger scene (the floor spans it, 1 m more
+    # each side); the robot's label (re-logged at the end, for the whole scene) and the failure's
+    # marker at the same height
+    half = data["/world/floor"]["Boxes3D:half_sizes"][-1][1][0][0] - 1.0
+    z_fail = data["/world/mujoco/failure"]["Points3D:positions"][-1][1][0][2]
+    z_label = data["/world/ideal/robot/label"]["Points3D:positions"][-1][1][0][2]  # relative to the robot (at the wheel radius)
+    chassis_top = 2 * data["/world/ideal/robot/chassis"]["Boxes3D:half_sizes"][-1][1][0][2]
+    assert half > 2.0 and z_fail >= 0.25 * half > 2 * chassis_top
+    assert z_label + data["/world/ideal/robot/wheel_l/geom"]["Cylinders3D:radii"][-1][1][0] == pytest.approx(z_fail, abs=1e-6)
     # one colour scheme: a plant keeps its hue in 3D and in the plots; red is for failures alone
     def rgb(c):
         return np.array([(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255], dtype=float)
@@ -231,10 +241,27 @@ def test_panels_are_readable_and_a_failure_is_marked(tmp_path):
                 assert np.linalg.norm(cols[0] - robot) < 1.0, e  # the first column in the plant's own colour
                 assert all(np.linalg.norm(c - red) > 80 for c in cols), e
     # every panel spans the whole run, the MuJoCo-only ones too (they ended at the failure), and
-    # more on the right, where the legend sits over no data
+    # more on the right, where the legend sits over no data: the widest legend (about 6 px a
+    # character and 40 px more, of the 925 px a time series gets in a 1600 px wide viewer) starts
+    # right of the run's end
     spans = {o: v.get("time") for o, v in views.items() if v["cls"] == "TimeSeries"}
     assert {"/series/slip", "/series/torques", "/series/traction"} <= set(spans)
-    assert all(t is not None and t["start"] == 0 and t["end"] >= 1.1 * 12e9 for t in spans.values()), spans
+    entries = [n for e, cols in data.items() if e.startswith("/series/") for c in ("SeriesLines:names", "SeriesPoints:names")
+               for n in (cols[c][-1][1] if c in cols else [])]
+    share = (6.0 * max(len(n) for n in entries) + 40.0) / 925.0
+    assert "mujoco failed at 9.45 s" in entries and "x ideal" in entries  # no unit in the legend: the title has it
+    assert all(t is not None and t["start"] == 0 and t["end"] * (1 - share) >= 12e9 for t in spans.values()), spans
+    assert len({t["end"] for t in spans.values()}) == 1  # one time scale for the panels stacked above each other
+    # the failure's marker inside its panel (not half cut off at an edge)
+    for o, v in views.items():
+        if f"{o}/failure/mujoco" in data and "range" in v:
+            (_, y), (lo, hi) = data[f"{o}/failure/mujoco"]["Scalars:scalars"][-1], v["range"]
+            assert lo + 0.03 * (hi - lo) <= y[0] <= hi - 0.03 * (hi - lo), o
+    # within a panel every column of either plant has a colour of its own
+    for g in ("states", "wheels", "velocities", "slip"):
+        cols = [rgb(c) for p in ("ideal", "mujoco") if f"/series/{g}/{p}" in data
+                for c in data[f"/series/{g}/{p}"]["SeriesLines:colors"][-1][1]]
+        assert len(cols) >= 3 and min(np.linalg.norm(a - b) for i, a in enumerate(cols) for b in cols[i + 1:]) > 40, g
     # traction: a reference line at 1 (above it the wheels cannot carry the demand)
     _, limit = series(data, "/series/traction/limit")
     assert limit.ravel().tolist() == [1.0, 1.0]

@@ -9,7 +9,20 @@ import rerun.blueprint as rrb
 
 from .style import GROUP_TITLES, MAIN_GROUPS
 
-LEGEND_ROOM = 0.15  # the time axis runs this fraction of the duration past the end: the legend sits there
+# The legend (top right) sits right of the run's end: the time axis runs past the end by what the
+# widest legend needs in a 1600 px wide viewer (the time-series column about 925 px wide; a legend
+# line about 6 px per character plus 40 px of marker and padding, as measured on its screenshots), at least LEGEND_ROOM_MIN of the
+# duration, at most LEGEND_ROOM_MAX.
+PLOT_PX, LEGEND_CHAR_PX, LEGEND_PAD_PX = 925.0, 6.0, 40.0
+LEGEND_ROOM_MIN, LEGEND_ROOM_MAX = 0.15, 0.6
+
+
+def legend_room(rec, groups: list[str]) -> float:
+    """How far past the run's end (a fraction of its duration) the time axes run, so that the
+    widest shown legend of ``groups`` covers neither the last second nor a failure's marker."""
+    chars = max((len(n) for g in groups if rec.legend_shown(g) for n in rec.legend_entries(g)), default=0)
+    f = min(0.4, (LEGEND_CHAR_PX * chars + LEGEND_PAD_PX) / PLOT_PX)  # the legend's share of the axis
+    return min(LEGEND_ROOM_MAX, max(LEGEND_ROOM_MIN, f / (1.0 - f) + 0.03))
 
 
 def run_blueprint(rec, ranges: dict[str, tuple[float, float]] | None = None) -> rrb.Blueprint:
@@ -26,7 +39,7 @@ def run_blueprint(rec, ranges: dict[str, tuple[float, float]] | None = None) -> 
     # legend, so that it covers neither the last second nor a failure's marker
     span = rrb.TimeRange(
         start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
-        end=rrb.TimeRangeBoundary.absolute(seconds=rec.duration * (1.0 + LEGEND_ROOM)),
+        end=rrb.TimeRangeBoundary.absolute(seconds=rec.duration * (1.0 + legend_room(rec, groups))),
     )
     time_axis = rrb.TimeAxis(view_range=span, link=rrb.components.LinkAxis.Independent)
 

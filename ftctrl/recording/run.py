@@ -136,6 +136,7 @@ class Recorder(Sink):
         for p in plants:
             self.scene.add(p)
         self._groups: dict[tuple[str, str], tuple[str, ...]] = {}  # (group, plant) -> column names, fixed at first sight
+        self._legend: dict[str, list[str]] = {}  # group -> its series' names in the legend
         self._ranges: dict[tuple[str, str], _Ranges] = {}
         self._last: dict[tuple[str, str], tuple[float, np.ndarray]] = {}  # last row of each series (t, values)
         self._failures: dict[str, object] = {}
@@ -205,13 +206,13 @@ class Recorder(Sink):
                 ),
                 static=True,
             )
+            self._legend.setdefault(group, []).append(plant)
             return
         width = 1.3 if self.ghost(plant) else 2.0
         colours, labels = shades(self.colour(plant), len(names)), []
-        for n in names:
-            m = self.meta_of(n)
-            unit = f" [{m.unit}]" if m.unit else ""
-            labels.append(f"{m.label or n}{unit} {plant}")
+        for n in names:  # no unit: the panel's title gives it (a narrower legend, less room past the end)
+            labels.append(f"{self.meta_of(n).label or n} {plant}")
+        self._legend.setdefault(group, []).extend(labels)
         self.rec.log(
             f"series/{group}/{plant}", rr.SeriesLines(colors=colours, names=labels, widths=[width] * len(names)), static=True
         )
@@ -359,11 +360,17 @@ class Recorder(Sink):
             lo, hi = min(los, default=math.inf), max(his, default=-math.inf)
             if group.split("/")[0] == "traction" and math.isfinite(hi):  # the reference line at 1 on the panel
                 lo, hi = min(lo, 0.0), max(hi, 1.0)
-            if math.isfinite(lo) and math.isfinite(hi):
-                entries = sum(len(n) for (g, _), n in self._groups.items() if g == group) + len(self._failures)
-                room = min(0.6, 0.07 * entries) if self.legend_shown(group) else 0.0  # for the legend (top right)
-                out[group] = nice_range(lo, hi, headroom=room)
+            if math.isfinite(lo) and math.isfinite(hi):  # no headroom: the legend sits right of the run's end
+                out[group] = nice_range(lo, hi)
         return out
+
+    def legend_entries(self, group: str) -> list[str]:
+        """The names in ``group``'s legend: its series, the failures, the T1 switch, the traction limit."""
+        parent = group.split("/")[0]
+        out = list(self._legend.get(group, ()))
+        out += [self.failure_name(p) for p in self._failures]
+        out += ["T1 switch"] if parent == "inputs" and self._t1_logged else []
+        return out + (["limit (1)"] if parent == "traction" else [])
 
     def legend_shown(self, group: str) -> bool:
         """Every panel has a legend; in :attr:`overlay` mode only the first panel of a tab (the
@@ -403,7 +410,8 @@ class Recorder(Sink):
                     continue
                 finite = values[np.isfinite(values)]
                 lo, hi = ranges[group]
-                y = float(np.clip(finite[0], lo, hi)) if finite.size else (lo + hi) / 2
+                inset = 0.04 * (hi - lo)  # a marker at the panel's edge would be half cut off
+                y = float(np.clip(finite[0], lo + inset, hi - inset)) if finite.size else (lo + hi) / 2
                 ent = f"series/{group}/failure/{plant}"
                 rec.log(ent, style, static=True)
                 rec.set_time("sim_time", duration=t_last)
@@ -449,6 +457,7 @@ class Recorder(Sink):
         self.rec.log("docs/metrics", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
         self._traction_reference()
         self.scene.floor()
+        self.scene.relabel()
         ranges = self.group_ranges()
         self._failure_markers(ranges)
         self._send_blueprint(ranges)

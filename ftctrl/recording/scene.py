@@ -75,6 +75,13 @@ class RobotScene:
         c = (lo + hi) / 2
         return float(c[0]), float(c[1]), max(1.0, 0.5 * float(np.max(hi - lo)) + 0.4)
 
+    def lift(self) -> float:
+        """Height [m] of a robot's label (and of a failure's marker) above the ground: a label is
+        drawn at a fixed size in pixels, just below its point, so the point goes higher the farther
+        the default eye stands (about a third of the view's half size) to keep the text clear of
+        the chassis as that eye sees it."""
+        return 0.3 + 0.3 * self.box()[2]
+
     def floor(self) -> None:
         """A dark floor under what the robots covered (logged again at the end)."""
         cx, cy, half = self.box()
@@ -140,14 +147,19 @@ class RobotScene:
         self.rec.log(
             f"world/{plant}/robot/label",
             rr.Points3D(
-                [[0.0, 0.0, 2.0 * self.shape.chassis_half[2] + 0.25]],
+                [[0.0, 0.0, max(2.0 * self.shape.chassis_half[2] + 0.25, self.lift() - self.shape.radius)]],
                 radii=[0.015],
                 colors=[mix(self.r.colour(plant), f=0.45)],
                 labels=[plant],
                 show_labels=shown,
             ),
         )
-
+    def relabel(self) -> None:
+        """The robots' labels once more from the start, at the height the whole scene asks for
+        (:meth:`lift` grows with the paths, which a saved file gets only as each plant ends)."""
+        if len(self.r.plants) > 1 and not self.r.overlay:
+            for plant in [p for p, what in self._styled if what == "robot"]:
+                self._label(plant, shown=True)
 
     def log_robot(self, plant: str, cols: dict) -> None:
         if not all(k in cols for k in ("x", "y", "theta")):
@@ -255,20 +267,22 @@ class RobotScene:
 
     def failure(self, plant: str, t: float, label: str, colour, k: int = 0) -> None:
         """A marker where ``plant`` stopped (its last logged pose), labelled ``label`` (which names
-        the plant); the ``k``-th failure of the recording sits 0.35 m higher than the one before,
-        so that labels of robots that stop close together stay apart. From ``t`` on, the robot's
-        own label is hidden (the marker's names it)."""
+        the plant), at :meth:`lift` above it; the ``k``-th failure of the recording sits a label's
+        height (at least 0.35 m) higher than the one before, so that labels of robots that stop
+        close together stay apart. From ``t`` on, the robot's own label is hidden (the marker's
+        names it)."""
         pose = self._pose.get(plant)
         if pose is None:
             return
+        z = self.lift() + max(0.35, 0.1 * self.box()[2]) * k
         if len(self.r.plants) > 1 and not self.r.overlay:
             self._label(plant, shown=False, t=t)
         self.rec.set_time("sim_time", duration=float(t))
         self.rec.log(
             f"world/{plant}/failure",
-            rr.Points3D([[pose[1], pose[2], 0.6 + 0.35 * k]], radii=[0.07], colors=[colour], labels=[label], show_labels=True),
+            rr.Points3D([[pose[1], pose[2], z]], radii=[0.07], colors=[colour], labels=[label], show_labels=True),
         )
         self.rec.log(
             f"world/{plant}/failure/stem",
-            rr.LineStrips3D([[[pose[1], pose[2], 0.0], [pose[1], pose[2], 0.6 + 0.35 * k]]], colors=[colour], radii=[0.01]),
+            rr.LineStrips3D([[[pose[1], pose[2], 0.0], [pose[1], pose[2], z]]], colors=[colour], radii=[0.01]),
         )

@@ -54,10 +54,10 @@ COLUMN_META: dict[str, ColumnMeta] = {
     "slip_lateral": _m("slip", "m/s", "lateral"),
     "slip_long_l": _m("slip", "m/s", "long. left"),
     "slip_long_r": _m("slip", "m/s", "long. right"),
-    "saturated": _m("saturation", "", "servo at its limit (1)"),
-    "rate_limited": _m("saturation", "", "set-points rate limited (1)"),
+    "saturated": _m("saturation", "", "at limit (1)"),
+    "rate_limited": _m("saturation", "", "rate limited (1)"),
     "traction_force_ratio": _m("traction", "", "force / (mu N)"),
-    "traction_torque_ratio": _m("traction", "", "yaw torque / (mu N L/2)"),
+    "traction_torque_ratio": _m("traction", "", "torque / (mu N L/2)"),
     "wheel_pos_l": _m(""),
     "wheel_pos_r": _m(""),  # drive the wheels' spin in 3D
 }
@@ -134,15 +134,46 @@ def mix(c, towards=(255, 255, 255), f: float = 0.5) -> list[int]:
     return [int(round(a + (b - a) * f)) for a, b in zip(c, towards)]
 
 
+RED_HUE_GAP = 35.0  # [deg]: a column's shade keeps this far in hue from the failure red
+
+
 def shades(colour, n: int) -> list[list[int]]:
-    """``n`` shades of one plant's colour (its columns in one panel): the colour itself, then
-    lighter ones (the viewer's background is dark: a darker shade nearly vanishes on it), so that
-    a plant keeps one hue in the 3D view and the plots."""
-    steps = [(None, 0.0), ((255, 255, 255), 0.45), ((255, 255, 255), 0.75), ((0, 0, 0), 0.3), ((255, 255, 255), 0.9)]
+    """``n`` colours for one plant's columns in one panel: the plant's colour itself first (as in
+    the 3D view), then neighbouring hues (up to 35 degrees away, never towards red: red is for
+    failures) and lighter or darker ones, all distinct and all clear of the viewer's dark
+    background, so that x, y and theta of one plant tell apart while the plant keeps its hue
+    family (blue: blue, violet, cyan; orange: orange, gold, brown, peach)."""
+    import colorsys
+
+    h, light, sat = colorsys.rgb_to_hls(*(c / 255.0 for c in colour))
+    h *= 360.0
+
+    def near_red(x: float) -> bool:
+        return min(x % 360.0, 360.0 - x % 360.0) < RED_HUE_GAP
+
+    def hue_gap(a: float, b: float) -> float:
+        return abs((a - b + 180.0) % 360.0 - 180.0)
+
+    steps = ((0.0, 0.0), (32.0, 0.1), (-35.0, 0.05), (0.0, 0.25), (0.0, -0.17), (16.0, 0.33))
+    spare = (-0.17, 0.33, -0.09, 0.17, 0.25, -0.25)  # lightness steps where a hue step is ruled out
+    used: list[tuple[float, float]] = []
     out = []
     for j in range(n):
-        towards, f = steps[j % len(steps)]
-        out.append(list(colour) if towards is None else mix(colour, towards, f * (1.0 if j < len(steps) else 0.6)))
+        dh, dl = steps[j % len(steps)]
+        hue = h + dh if not near_red(h + dh) else h - dh
+        if dh and (near_red(hue) or any(hue_gap(hue, u) < 15.0 for u, _ in used)):
+            hue, dl = h, None
+        if dl is None or any(hue_gap(hue, u) < 15.0 and abs(light + dl - v) < 0.05 for u, v in used):
+            free = [x for x in spare if not any(hue_gap(h, u) < 15.0 and abs(light + x - v) < 0.05 for u, v in used)]
+            hue, dl = h, free[0] if free else 0.1 * (j - len(steps))
+        used.append((hue, light + dl))
+        rgb = [int(round(255 * c)) for c in colorsys.hls_to_rgb((hue % 360.0) / 360.0, min(0.86, max(0.36, light + dl)), sat)]
+        away = 1.0 if (hue % 360.0) < 180.0 else -1.0
+        for turn in (12.0, 24.0):  # a dark orange reads as red: turned further from red (a brown-olive)
+            if j and math.dist(rgb, FAILURE_COLOUR) < 90.0:
+                lum = min(0.86, max(0.36, light + dl))
+                rgb = [int(round(255 * c)) for c in colorsys.hls_to_rgb(((hue + away * turn) % 360.0) / 360.0, lum, sat)]
+        out.append(list(colour) if j == 0 else rgb)
     return out
 
 
