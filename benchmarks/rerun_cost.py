@@ -69,9 +69,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--print-only", action="store_true", help="print the table; write neither the JSON nor docs/benchmarks.md")
-    ap.add_argument("--reps", type=int, default=0, help="pairs per case (default 5, --quick 2)")
+    ap.add_argument("--reps", type=int, default=0, help="pairs per case (default 9: the machine is shared; --quick 2)")
     args = ap.parse_args()
-    reps = args.reps or (2 if args.quick else 5)
+    reps = args.reps or (2 if args.quick else 9)
     t_start = time.perf_counter()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

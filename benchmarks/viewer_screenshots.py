@@ -84,7 +84,8 @@ def small_png(png: bytes, path: Path) -> int:
     from PIL import Image
 
     img = Image.open(io.BytesIO(png)).convert("RGB")
-    img.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+    # octree keeps the small red failure markers red (median cut merged them into the orange plant)
+    img.quantize(colors=256, method=Image.Quantize.FASTOCTREE).save(path, optimize=True)
     return path.stat().st_size
 
 

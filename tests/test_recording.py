@@ -582,3 +582,24 @@ def test_session_checks_the_mode_first_and_closes_the_sink_on_an_error(tmp_path)
         raise RuntimeError("boom")
     data = read(tmp_path / "o2" / "recording.rrd")
     assert len(series(data, "/series/states/ideal")[0]) == 5
+
+
+def test_readme_quotes_the_rerun_cost_results():
+    # README's sentence on rerun's cost quotes benchmarks/results/rerun_cost.json (benchmarks/rerun_cost.py):
+    # the CPU and wall ratios at 1 kHz, every row's CPU ratio, and "less than a tenth" only while the
+    # 1 kHz ratios are below 0.1
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    rows = {r["case"]: r for r in json.loads((root / "benchmarks" / "results" / "rerun_cost.json").read_text())["rows"]}
+    text = " ".join((root / "README.md").read_text().split())
+    m = re.search(r"Logging a 12 s run at 1 kHz \(the default\) costs (.*?)rerun_cost\.json", text)
+    assert m, "README's sentence on rerun's cost"
+    ideal, both, every = (rows[c] for c in ("ideal, dt 1e-4, logged at 1 kHz", "both plants, dt 1e-3, every row",
+                                            "ideal, dt 1e-4, every row logged"))
+    quoted = [float(x) for x in re.findall(r"(?<![\d.e-])(0\.\d+)", m.group(1))]
+    expect = [ideal["CPU logging / run"], both["CPU logging / run"], ideal["median pair ratio"], both["median pair ratio"],
+              every["CPU logging / run"]]
+    assert quoted == [float(f"{x:.2g}") for x in expect], (quoted, expect)
+    below = all(r[k] < 0.1 for r in (ideal, both) for k in ("CPU logging / run", "median pair ratio"))
+    assert m.group(1).startswith("less than a tenth") == below

@@ -45,6 +45,7 @@ from .style import (
     ORIGIN_COLOUR,
     OVERLAY_COLOURS,
     REFERENCE_COLOUR,
+    T1_COLOUR,
     ColumnMeta,
     fit_tables,
     nice_range,
@@ -314,7 +315,7 @@ class Recorder(Sink):
             rec.log(f"series/{g}/T1", rr.Scalars(0.0))
             rec.log(
                 f"series/{g}/T1",
-                rr.SeriesPoints(markers="diamond", marker_sizes=8.0, names="T1 switch", colors=[(200, 120, 255)]),
+                rr.SeriesPoints(markers="diamond", marker_sizes=8.0, names="T1 switch", colors=[T1_COLOUR]),
                 static=True,
             )
         self._t1_logged = True

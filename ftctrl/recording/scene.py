@@ -105,7 +105,8 @@ class RobotScene:
         sh = self.shape
         root = f"world/{plant}/robot"
         label = {"labels": [plant], "show_labels": False} if len(self.r.plants) > 1 else {}
-        self._label(plant, shown=len(self.r.plants) > 1 and not self.r.overlay)
+        if len(self.r.plants) > 1 and not self.r.overlay:  # hidden labels would still draw their point
+            self._label(plant, shown=True)
         rec.log(
             f"{root}/chassis",
             rr.Boxes3D(

@@ -115,6 +115,7 @@ FAILURE_MARKERS = ("cross", "asterisk", "plus", "diamond", "square", "up", "down
 FAILURE_SHADES = ((230, 40, 40), (255, 110, 110), (170, 20, 20), (255, 160, 150))
 ORIGIN_COLOUR = (230, 230, 230)
 REFERENCE_COLOUR = (150, 150, 150)  # reference lines (traction at 1)
+T1_COLOUR = (235, 235, 235)  # the T1 switch marker: neutral, apart from every plant's hues (a violet one read as u1 ideal)
 OUTCOMES = ("settled", "not settled", "failed")  # of a sweep's runs
 STATUS_COLOURS = {"settled": (40, 170, 70), "not settled": (240, 170, 30), "failed": FAILURE_COLOUR}
 
