@@ -77,10 +77,87 @@ def test_a_push_within_the_wheels_traction_does_not_slide_the_robot_at_rest():
     assert max(np.max(np.abs(c2[k])) for k in ("slip_lateral", "slip_long_l", "slip_long_r")) > 30 * slip
 
 
-def test_pushes_run_alone_not_batched_and_bad_windows_are_one_line_errors(tmp_path):
-    scn = scenario.load(resolve_scenario("physics_case1_anftsmc"), ["mujoco.pushes.fraction=0.3"])
-    assert not runner.batchable(scn, "mujoco")
-    assert runner.batchable(scenario.load(resolve_scenario("physics_case1_anftsmc")), "mujoco")
+BATCH_COMMON = ["plant=mujoco", "duration=2.5", "disturbance.preset=none", "mujoco.disturbance_mapping=none",
+                "mujoco.pushes.fraction=0.6", "mujoco.pushes.duration=0.3", "mujoco.pushes.count=2",
+                "mujoco.pushes.window=[0.3, 2.4]", "controller.preset=bench_tuned"]
+
+
+def _members(extra: list[list[str]]):
+    return [scenario.load(resolve_scenario("physics_case1_anftsmc"), [*BATCH_COMMON, *e]) for e in extra]
+
+
+@pytest.mark.parametrize("nthread,split", [(1, False), (2, True)])
+def test_a_batch_of_pushed_members_equals_their_single_runs_bit_for_bit(nthread, split):
+    # each member its own pushes (seed: times and directions) and friction (a per-simulation field,
+    # so the force fraction x mu m g is the member's own); one member also carries a raw body-frame
+    # force at a point off the origin: the batch's xfrc_applied per member against the single plant's
+    extra = [["mujoco.pushes.seed=1", "mujoco.friction=0.9"], ["mujoco.pushes.seed=2", "mujoco.friction=0.5"],
+             ["mujoco.pushes.seed=3", "mujoco.friction=0.7"]]
+    scns = _members(extra)
+    assert all(runner.batchable(s, "mujoco") for s in scns)
+    ics = [(0.8, 0.4, 0.3), (0.6, -0.3, -0.2), (1.0, 0.2, 0.1)]
+    scns = [scenario.from_data({**s.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))}) for s, ic in zip(scns, ics)]
+    groups = runner.make_batch(scns[0], "mujoco", ics, members=scns, nthread=nthread, split=split)
+    assert sum(g.batch for g in groups) == 3
+    assert all(g.sim.models is None for g in groups)  # friction and pushes only: one model, no copies
+    batch = runner.run_batch_metrics(scns[0], "mujoco", ics, members=scns, groups=groups)
+    finals = set()
+    for one, res in zip(scns, batch):
+        (single,) = runner.run(one)
+        assert single.status == "ok" and res["failure"] is None
+        assert res["final"] == single.trajectory.final  # bit for bit: the same arithmetic
+        # the metrics: the batch accumulates its sums block by block (metrics.BatchMetrics), so its
+        # energies and variations may differ from the single run's whole-array sums in the last bits
+        assert res["metrics"].keys() == single.metrics.keys()
+        for k, v in single.metrics.items():
+            assert res["metrics"][k] == (v if v is None or isinstance(v, (bool, str)) else pytest.approx(v, rel=1e-12)), k
+        assert single.metrics["traction_force_ratio"] > 0.3  # pushed (its peak over mu N)
+        finals.add(round(res["final"]["x"], 9))
+    assert len(finals) == 3  # the members really differ
+
+
+def test_a_batch_with_raw_forces_in_the_body_frame_equals_single_runs():
+    # raw mujoco.forces, body frame, off the origin (a moment about the COM) on one member, another
+    # without: R @ f per member (within 1e-12 of the single plant's, bit for bit where numpy's
+    # stacked matmul does the single's arithmetic)
+    force = "mujoco.forces=[{frame: body, point: [0.1, 0.05, 0.0], fy: [{type: constant, value: 30.0}]}]"
+    scns = _members([["mujoco.pushes.seed=4", force], ["mujoco.pushes.seed=5", force.replace("30.0", "-20.0")]])
+    ics = [(0.8, 0.4, 0.3), (0.6, -0.3, -0.2)]
+    batch = runner.run_batch_metrics(scns[0], "mujoco", ics, members=scns, nthread=1, split=False)
+    for one, ic, res in zip(scns, ics, batch):
+        (single,) = runner.run(scenario.from_data({**one.to_dict(), "initial": dict(zip(("x", "y", "theta"), ic))}))
+        assert (res["failure"] is None) == (single.status == "ok")
+        for k, v in single.trajectory.final.items():
+            assert abs(res["final"][k] - v) <= 1e-12 * max(1.0, abs(v)), k
+
+
+def test_the_batch_applies_each_members_push_of_fraction_mu_m_g():
+    # robots at rest (commands 0) in one batch, members differing in push seed, friction and
+    # payload (a model each): the horizontal force on each chassis is 0.5 x its own mu m g (mu, m
+    # and g read from its model as mu_m_g does), switched on 3 times for 0.3 s, at its own times
+    from ftctrl.plants.mujoco.batch import MujocoPlantBatch
+
+    cfgs = [MujocoSpec(disturbance_mapping="none", friction=mu, payload_mass=mass,
+                       pushes=Pushes(fraction=0.5, duration=0.3, count=3, window=(0.5, 4.0), seed=seed))
+            for mu, mass, seed in ((0.8, 5.0, 1), (0.4, 20.0, 2), (0.8, 5.0, 3))]
+    p = MujocoPlantBatch(cfgs, ((0.0,) * 3, (0.0,) * 3, (0.0,) * 3), NONE, DT, N)
+    want = np.array([0.5 * mu_m_g(MujocoPlant(c, (0.0, 0.0, 0.0), NONE, DT, N)) for c in cfgs])
+    force = np.empty((N, 3))
+    alive = np.ones(3, dtype=bool)
+    for k in range(N):
+        p.step(k, np.zeros(3), np.zeros(3), alive)
+        f = p.xfrc[:, p.proto.chassis]
+        force[k] = np.hypot(f[:, 0], f[:, 1])
+        assert np.all(f[:, 2] == 0.0)
+    for i in range(3):
+        on = force[:, i] > 0
+        assert np.all(np.abs(force[on, i] - want[i]) <= 1e-9 * want[i])
+        assert np.count_nonzero(on) == 3 * 300
+    assert want[1] != want[0]  # friction and payload change the force
+    assert not np.array_equal(force[:, 0] > 0, force[:, 2] > 0)  # another seed, other times
+
+
+def test_bad_push_windows_are_one_line_errors():
     with pytest.raises(ConfigError, match=r"mujoco.pushes.window: .*3 slices of 0.333333 s: each must hold a push of 0.4 s"):
         MujocoPlant(MujocoSpec(pushes=Pushes(0.3, 0.4, 3, (1.0, 2.0))), (0.0, 0.0, 0.0), NONE, DT, N)
     with pytest.raises(ConfigError, match="window"):

@@ -8,7 +8,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from ...config import ConfigError
 from ...mathops import ARRAY
 from ..inverse_map import DiffDrive, chained_to_unicycle, rate_limit, wheel_commands, wheel_velocity_inputs
 from . import members
@@ -26,7 +25,7 @@ from .maths import (
 )
 from .plant import MujocoPlant
 from .sensors import GZ, POS_L, POS_R, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY, sensor_index
-from .wrench import Traction, nominal_demand, sample_wrench, servo_inverse, traction_of
+from .wrench import BatchForces, RawForces, Traction, nominal_demand, push_forces, sample_wrench, servo_inverse, traction_of
 
 
 class MujocoPlantBatch:
@@ -36,12 +35,13 @@ class MujocoPlantBatch:
     Same arguments as :class:`~.plant.MujocoPlant`, with ``initial`` three arrays of shape
     (batch,), and ``nthread`` threads (0: all CPUs). ``cfg`` and ``disturbance`` may be one for
     all members or a list, one per member: members then differ in the :data:`~.members.RULES`
-    model parameters (each runs on its own compiled model, ``Batch.set_models``) and in their
-    disturbance; every other ``mujoco:`` setting must be equal (ValueError otherwise). ``step``
-    returns the new chained state and a mask of the members that failed this step (as
-    :class:`~ftctrl.plants.ideal.IdealPlantBatch`). Raw ``mujoco.forces`` are not supported here
-    (run those scenarios one by one). Physics metrics (peak torque, saturation time, slip) are
-    accumulated as the members run.
+    model parameters (each runs on its own compiled model, ``Batch.set_models``), in what the plant
+    applies per member (noise, raw ``mujoco.forces`` and ``mujoco.pushes``: each member's own
+    ``xfrc_applied``, :class:`~.wrench.BatchForces`) and in their disturbance; every other
+    ``mujoco:`` setting must be equal (ValueError otherwise). ``step`` returns the new chained
+    state and a mask of the members that failed this step (as
+    :class:`~ftctrl.plants.ideal.IdealPlantBatch`). Physics metrics (peak torque, saturation time,
+    slip) are accumulated as the members run.
     """
 
     name = "mujoco"
@@ -67,14 +67,13 @@ class MujocoPlantBatch:
         dists = list(disturbance) if isinstance(disturbance, (list, tuple)) else [disturbance] * B
         if len(cfgs) != B or len(dists) != B:
             raise ValueError(f"{B} members but {len(cfgs)} mujoco configs and {len(dists)} disturbances")
-        if any(c.forces for c in cfgs):
-            raise ConfigError("mujoco.forces", "none in a batched physics run (run such scenarios one by one)")
-        if any(c.pushes.on for c in cfgs):
-            raise ConfigError("mujoco.pushes", "none in a batched physics run (run such scenarios one by one)")
         if len({members.shared(c) for c in cfgs}) > 1:
             bad = members.differs(cfgs) or [k for k, r in members.RULES.items() if r.keep]
             raise ValueError(f"batch members differ in mujoco.{', mujoco.'.join(bad)}: a batch holds per member only "
                              f"{', '.join(members.RULES)} (ftctrl.plants.mujoco.members.RULES)")
+        # what the plant applies per member (members.RULES, how "plant": noise, pushes, forces) is
+        # read from each member's own config; the models from the rest (members.model_part)
+        mine, cfgs = cfgs, [members.model_part(c) for c in cfgs]
         # members that differ only in a per-simulation field (members.RULES, how "field": the
         # wheel friction) share one model and get it per simulation (Batch.expand: no model copies);
         # others get a model each
@@ -83,7 +82,7 @@ class MujocoPlantBatch:
         if all(c.friction is not None for c in cfgs) and only_friction:
             friction = np.array([c.friction for c in cfgs])
             cfgs = [cfgs[0]] * B
-        protos: dict = {}  # one plant (compiled model) per distinct config
+        protos: dict = {}  # one plant (compiled model) per distinct model config
         for c, dist in zip(cfgs, dists):
             if c not in protos:
                 protos[c] = MujocoPlant(c, (0.0, 0.0, 0.0), dist, dt, n_steps, theta_margin, state_limit, settle=False)
@@ -129,32 +128,37 @@ class MujocoPlantBatch:
         self._rate_mode = self.cfg.rate_limit.mode
         self.rate_accel = per_member(lambda q: q.rate_accel) if self._rate_mode != "off" else None
         self._dw = self.rate_accel * self.dt if self.rate_accel is not None else None
+        # raw forces and pushes, each member's own (its seed, its friction and mass), into xfrc_applied
+        raw = [_raw_forces(c, q, None if friction is None else float(mu)) for c, q, mu in
+               zip(mine, each, friction if friction is not None else [None] * B)]
+        self._forces = BatchForces(raw, p.chassis) if any(r is not None for r in raw) else None
         # traction per member: the normal load of its model, the friction of its model or its own
         self.traction = None
-        if self._use_d:
+        consts = [{} for _ in range(B)]
+        if self._use_d or self._forces is not None:
             for q in protos.values():  # a prototype without a disturbance of its own has not measured it
                 if q.traction is None:
                     q.traction = traction_of(q.model, q.geo, q.cfg.settle_time)
             mus = friction if friction is not None else [q.traction.mu for q in each]
             tr = [Traction(q.traction.normal_load, float(mu), q.traction.track) for q, mu in zip(each, mus)]
             self.traction = (np.array([t.force for t in tr]), np.array([t.torque for t in tr]))
+            consts = [t.metrics() for t in tr]
+        if self._use_d:
             f0, t0 = (np.broadcast_to(v, (B,)) for v in nominal_demand(self._wrench, self.m_eff, self.I_eff, self.b_v, self.b_w))
-            consts = [{**t.metrics(), "traction_force_ratio_nominal": float(f) / t.force,
-                       "traction_torque_ratio_nominal": float(m) / t.torque} for t, f, m in zip(tr, f0, t0)]
-        else:
-            consts = [{} for _ in range(B)]
+            consts = [{**c, "traction_force_ratio_nominal": float(f) / t.force,
+                       "traction_torque_ratio_nominal": float(m) / t.torque} for c, t, f, m in zip(consts, tr, f0, t0)]
         if self.rate_accel is not None:
             consts = [{**c, "rate_limit_accel": float(a)} for c, a in zip(consts, np.broadcast_to(self.rate_accel, (B,)))]
         self.metric_constants = consts[0] if all(c == consts[0] for c in consts) else consts
-        self.step_columns = (*self.step_columns, *(p.TRACTION_COLUMNS if self._use_d else ()),
+        self.step_columns = (*self.step_columns, *(p.TRACTION_COLUMNS if self.traction is not None else ()),
                              *(p.RATE_COLUMNS if self.rate_accel is not None else ()))
         # feedback noise per member: each draws what a single run with its seed draws
-        self.pos_std = np.array([c.noise.position_std for c in cfgs])
-        self.head_std = np.array([c.noise.heading_std for c in cfgs])
+        self.pos_std = np.array([c.noise.position_std for c in mine])
+        self.head_std = np.array([c.noise.heading_std for c in mine])
         self._noisy = bool(np.any(self.pos_std > 0) or np.any(self.head_std > 0))
-        seeds = sorted({c.noise.seed for c in cfgs})
+        seeds = sorted({c.noise.seed for c in mine})
         self._seeds = seeds
-        self._seed_of = np.array([seeds.index(c.noise.seed) for c in cfgs])
+        self._seed_of = np.array([seeds.index(c.noise.seed) for c in mine])
         # the controller sees something other than the true pose: the loop also logs the pose
         self.metric_columns = ("x", "y", "theta") if (self._noisy or self.cfg.feedback == "odometry") else ()
         # full_log: every column of MujocoPlant's time series, per row, so that loop.simulate_batch gives each
@@ -171,6 +175,8 @@ class MujocoPlantBatch:
         self.qpos, self.qvel, self.ctrl = self.sim.bind("qpos"), self.sim.bind("qvel"), self.sim.bind("ctrl")
         self.xfrc, self.sens, self.time = self.sim.bind("xfrc_applied"), self.sim.bind("sensordata"), self.sim.bind("time")
         self.act = self.sim.bind("act") if p.model.na else None
+        if self._forces is not None:  # what RawForces reads of the bodies (their pose before the step)
+            self.xpos, self.xmat, self.xipos = self.sim.bind("xpos"), self.sim.bind("xmat"), self.sim.bind("xipos")
         self._warn = self.sim.warning[:, :, 1]  # live (batch, mjNWARNING) warning counters
         lo, hi, offsets = sensor_index(p.model, p.cfg.robot)
         self._sens_cols = slice(lo, hi) if offsets == list(range(hi - lo)) else [lo + i for i in offsets]
@@ -263,12 +269,19 @@ class MujocoPlantBatch:
         self.ctrl[:, p.geo.act_l] = wl_c
         self.ctrl[:, p.geo.act_r] = wr_c
         self._record(sat)
+        forces = self._forces
+        if forces is not None:  # as MujocoPlant._apply_wrench: cleared, the servo_inverse wrench, the forces added
+            self.xfrc[:, forces.bodies] = 0.0
         if self._use_d:
             d0, d1, r0, r1 = (w[k] for w in self._wrench)
             fx, fy, tau = servo_inverse(ARRAY, self._pose[2], d0, d1, r0, r1, self.m_eff, self.I_eff, self.b_v, self.b_w)
             self.xfrc[:, p.chassis, 0] = fx
             self.xfrc[:, p.chassis, 1] = fy
             self.xfrc[:, p.chassis, 5] = tau
+        if forces is not None:
+            forces.add(self.xfrc, self.xpos, self.xmat, self.xipos, k)
+            fx, fy, tau = forces.wrench(self.xfrc, self.xpos, self.xipos)
+        if self.traction is not None:
             self._step_values += traction_ratios(fx, fy, tau, *self.traction)
         if self._dw is not None:
             self._step_values += (np.asarray(limited, dtype=float),)
@@ -360,3 +373,10 @@ class MujocoPlantBatch:
 
     def true_final(self, i: int) -> dict[str, float]:
         return {"x": float(self._pose[0][i]), "y": float(self._pose[1][i]), "theta": float(self._pose[2][i])}
+
+
+def _raw_forces(cfg, proto: MujocoPlant, mu: float | None) -> RawForces | None:
+    """A member's raw forces and pushes as its single run builds them (:class:`~.plant.MujocoPlant`),
+    on its prototype's model (``mu``: its own wheel friction, a per-simulation field)."""
+    forces = cfg.forces + push_forces(cfg.pushes, proto.model, proto.geo, proto.chassis, proto.dt, proto.n_steps, mu)
+    return RawForces(forces, proto.model, proto.chassis, proto.dt, proto.n_steps) if forces else None

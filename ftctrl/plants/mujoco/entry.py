@@ -225,8 +225,9 @@ def robot_envelope(mujoco_data) -> dict[str, float]:
 
 
 def batchable(scn) -> bool:
-    """Raw ``mujoco.forces`` and ``mujoco.pushes`` are applied one run at a time; everything else batches."""
-    return not scn.mujoco.forces and not scn.mujoco.pushes.on
+    """Every MuJoCo run batches (raw ``mujoco.forces`` and ``mujoco.pushes`` too: per member, in its
+    own ``xfrc_applied``)."""
+    return True
 
 
 def batch_key(data: dict) -> dict:

@@ -27,12 +27,20 @@ class MemberRule:
             the same layout); ``"plant"``: applied by the plant per member (no model change).
         doc: what varies in MuJoCo's terms.
         keep: what of the value members must still share (a layout change: a payload adds a
-            geom, so whether there is one), or None: nothing.
+            geom, so whether there is one; the columns a run logs: pushes or raw forces add the
+            traction ratios, so whether there are any), or None: nothing.
     """
 
     how: str
     doc: str
     keep: Callable[[Any], Any] | None = None
+
+
+def _on(pushes) -> bool:
+    """Whether a ``mujoco.pushes`` value (typed, plain data or absent) pushes at all."""
+    if isinstance(pushes, dict):
+        return float(pushes.get("fraction", 0.0) or 0.0) > 0.0
+    return bool(pushes is not None and pushes.on)
 
 
 RULES: dict[str, MemberRule] = {
@@ -44,7 +52,12 @@ RULES: dict[str, MemberRule] = {
     "wheel_speed_limit": MemberRule("model", "actuator ctrlrange"),
     "impratio": MemberRule("model", "opt.impratio"),
     "noise": MemberRule("plant", "the feedback noise, drawn per member with its own seed"),
+    "pushes": MemberRule("plant", "xfrc_applied per member: each member's own pushes (its seed: its times and directions; "
+                         "its friction and mass: the force); whether there are pushes is shared", keep=_on),
+    "forces": MemberRule("plant", "xfrc_applied per member: each member's own raw forces; whether there are any is "
+                         "shared", keep=lambda v: bool(v)),
 }
+
 
 _DEFAULTS = {f.name: f.default for f in dataclasses.fields(MujocoSpec) if f.name in RULES}
 
@@ -64,6 +77,12 @@ def shared_data(section: dict | None) -> dict:
         else:
             out.pop(k, None)
     return out
+
+
+def model_part(cfg: MujocoSpec) -> MujocoSpec:
+    """``cfg`` with every key the plant applies per member (:data:`RULES`, how ``"plant"``) at its
+    default: what the compiled model depends on (members equal in it share one model)."""
+    return dataclasses.replace(cfg, **{k: _DEFAULTS[k] for k, r in RULES.items() if r.how == "plant"})
 
 
 def varying(cfgs: list[MujocoSpec]) -> dict[str, list]:

@@ -159,18 +159,20 @@ def _signal(terms, t):
     return out
 
 
-def push_force(model: mujoco.MjModel, geo: RobotGeometry, chassis: int, fraction: float) -> float:
-    """``fraction x mu m g`` [N]: ``mu`` the wheel geoms' friction, ``m`` the robot's mass (the
-    chassis subtree, payload included), ``g`` the norm of the model's gravity."""
+def push_force(model: mujoco.MjModel, geo: RobotGeometry, chassis: int, fraction: float, mu: float | None = None) -> float:
+    """``fraction x mu m g`` [N]: ``mu`` the wheel geoms' friction (or the one given: a batch
+    member's own), ``m`` the robot's mass (the chassis subtree, payload included), ``g`` the norm
+    of the model's gravity."""
     g = float(np.linalg.norm(model.opt.gravity))
-    return fraction * wheel_friction(model, geo) * float(model.body_subtreemass[chassis]) * g
+    return fraction * (wheel_friction(model, geo) if mu is None else mu) * float(model.body_subtreemass[chassis]) * g
 
 
 def push_forces(pushes: Pushes, model: mujoco.MjModel, geo: RobotGeometry, chassis: int, dt: float,
-                n_steps: int) -> tuple[Force, ...]:
+                n_steps: int, mu: float | None = None) -> tuple[Force, ...]:
     """``mujoco.pushes`` as ``mujoco.forces`` entries (world frame, at the chassis origin): one
     ``step`` term per component and push, switched on for ``round(duration / dt)`` control steps
-    exactly (start and stop on the control grid; the forces are sampled at the hold midpoints)."""
+    exactly (start and stop on the control grid; the forces are sampled at the hold midpoints).
+    ``mu``: the wheel friction, where it is not the model's (:func:`push_force`)."""
     if not pushes.on:
         return ()
     lo, hi = pushes.window[0], min(pushes.window[1], n_steps * dt)
@@ -179,7 +181,7 @@ def push_forces(pushes: Pushes, model: mujoco.MjModel, geo: RobotGeometry, chass
     if width < n_on * dt:
         raise ConfigError("mujoco.pushes.window", f"![{lo:g}, {hi:g}] s (cut at the horizon) split into "
                           f"{pushes.count} slices of {max(width, 0.0):g} s: each must hold a push of {n_on * dt:g} s")
-    magnitude = push_force(model, geo, chassis, pushes.fraction)
+    magnitude = push_force(model, geo, chassis, pushes.fraction, mu)
     rng = np.random.default_rng(pushes.seed)
     out = []
     for i in range(pushes.count):
@@ -196,7 +198,7 @@ def push_forces(pushes: Pushes, model: mujoco.MjModel, geo: RobotGeometry, chass
 class RawForces:
     """``mujoco.forces``: per control step a force and torque on a body, in the world or the
     body frame, at a point of the body (the moment about the body's centre of mass added),
-    sampled at the hold midpoints. Single runs only (the batch refuses them)."""
+    sampled at the hold midpoints (a batch: :class:`BatchForces` of one per member)."""
 
     COMPONENTS = ("fx", "fy", "fz", "tx", "ty", "tz")
 
@@ -230,6 +232,51 @@ class RawForces:
             moment = (r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0])  # r x f
             data.xfrc_applied[bid, :3] += force
             data.xfrc_applied[bid, 3:] += torque + np.array(moment)
+
+
+class BatchForces:
+    """:class:`RawForces` of many members (``mujoco.forces`` and ``mujoco.pushes``, one per member,
+    None: none), added into a batch's bound ``xfrc_applied`` with a leading member axis. Slot ``j``
+    holds item ``j`` of every member with the same body, frame and point (zeros for the others), so
+    each member gets the arithmetic of its single run, item by item (adding 0 changes nothing)."""
+
+    def __init__(self, per_member: list[RawForces | None], chassis: int):
+        B = len(per_member)
+        slots: dict[tuple, np.ndarray] = {}  # (j, body, body frame, point) -> (n_steps, batch, 6)
+        for i, rf in enumerate(per_member):
+            for j, (bid, body_frame, point, comps) in enumerate(rf.items if rf is not None else ()):
+                key = (j, bid, body_frame, tuple(point.tolist()))
+                if key not in slots:
+                    slots[key] = np.zeros((comps.shape[0], B, 6))
+                slots[key][:, i] = comps
+        self.items = [(bid, bf, np.array(pt), comps) for (_, bid, bf, pt), comps in sorted(slots.items(), key=lambda s: s[0][0])]
+        self.bodies = sorted({chassis} | {b for rf in per_member if rf is not None for b in rf.bodies})
+        self.chassis = chassis
+
+    def add(self, xfrc, xpos, xmat, xipos, k: int) -> None:
+        """Add step ``k``'s forces of every member into ``xfrc`` (batch, nbody, 6), cleared by the
+        caller; ``xpos``, ``xmat``, ``xipos``: the members' bound data (:meth:`RawForces.add`)."""
+        for bid, body_frame, point, comps in self.items:
+            force, torque = comps[k, :, :3], comps[k, :, 3:]
+            R = xmat[:, bid].reshape(-1, 3, 3)
+            if body_frame:
+                force = np.matmul(R, force[:, :, None])[:, :, 0]
+                torque = np.matmul(R, torque[:, :, None])[:, :, 0]
+            r = xpos[:, bid] + np.matmul(R, point) - xipos[:, bid]
+            f = force
+            moment = np.stack([r[:, 1] * f[:, 2] - r[:, 2] * f[:, 1], r[:, 2] * f[:, 0] - r[:, 0] * f[:, 2],
+                               r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]], axis=1)  # r x f
+            xfrc[:, bid, :3] += force
+            xfrc[:, bid, 3:] += torque + moment
+
+    def wrench(self, xfrc, xpos, xipos):
+        """The horizontal force ``(F_x, F_y)`` [N] and yaw torque [N m] about the chassis origin
+        applied to each member (as :meth:`~.plant.MujocoPlant._apply_wrench` sums them)."""
+        b = self.bodies
+        rows = xfrc[:, b]
+        r = xipos[:, b] - xpos[:, self.chassis][:, None]
+        return (rows[:, :, 0].sum(axis=1), rows[:, :, 1].sum(axis=1),
+                (rows[:, :, 5] + r[:, :, 0] * rows[:, :, 1] - r[:, :, 1] * rows[:, :, 0]).sum(axis=1))
 
 
 def _spin_inertia(m: mujoco.MjModel, body: int) -> float:
