@@ -144,28 +144,23 @@ def run_tasks(suite: Suite, ctrl: dict, split: str, salt: bytes | None, work: Pa
     """Run (or resume) the tasks' sweeps in ``work`` and return the episode records with scores
     (``limit``: of the first ``limit`` episodes of each task only).
     ``od``: the output ``work`` lies in (``work`` = ``od.path / "work"``): its folders and files are
-    made through it (no link followed); otherwise ``work`` is a private temporary directory."""
-    records = []
+    made through it (no link followed); otherwise ``work`` is a private temporary directory.
+    Local ``workers`` > 1 run whole tasks side by side (:func:`_run_sweeps`)."""
+    jobs = []  # (task, episodes, runnable, outside, v_max, sweep or None)
     for task in suite.tasks:
         if tasks is not None and task.name not in tasks:
             continue
         eps, runnable, outside, v_max = plan_task(suite, task, ctrl, split, salt, limit)
+        sw = _task_sweep(suite, task, runnable, work, od) if runnable else None
+        jobs.append((task, eps, runnable, outside, v_max, sw))
+    _run_sweeps([(sw, work / task.name / "out") for task, *_, sw in jobs if sw is not None], executor, workers,
+                scheduler, plugins, progress)
+    records = []
+    for task, eps, runnable, outside, v_max, sw in jobs:
         rows = {}
-        if runnable:
-            d = work / task.name
-            text = _sweep_text(task, suite.bases[task.name], runnable)
-            if od is not None:
-                od.make_dirs(f"work/{task.name}/out")
-                f = od.write_file(f"work/{task.name}/sweep.yaml", text.encode())
-            else:
-                (d / "out").mkdir(parents=True, exist_ok=True)
-                f = d / "sweep.yaml"
-                f.write_text(text)
-            sw = sweep_mod.load(f)
-            sweep_mod.execute(sw, d / "out", executor, workers, scheduler, plugins=plugins, progress=progress or _Quiet())
-            for (ep, _), r in zip(runnable, sw.runs):
-                rec = json.loads((d / "out" / "runs" / f"{r.run_id}.json").read_text())
-                rows[ep.index] = rec["rows"][0]
+        for (ep, _), r in zip(runnable, sw.runs if sw is not None else ()):
+            rec = json.loads((work / task.name / "out" / "runs" / f"{r.run_id}.json").read_text())
+            rows[ep.index] = rec["rows"][0]
         for ep in eps:
             row = rows.get(ep.index) or {"status": "failed", "failure": outside.get(ep.index, "not run"),
                                          "failure_t": 0.0, "metrics": {}}
@@ -179,6 +174,45 @@ def run_tasks(suite: Suite, ctrl: dict, split: str, salt: bytes | None, work: Pa
                 rec.update({"r": ep.r, "x0": ep.x, "y0": ep.y, "theta0": ep.theta, "drawn": ep.drawn})
             records.append(rec)
     return records
+
+
+def _task_sweep(suite: Suite, task: Task, runnable, work: Path, od: outputs.OutputDir | None):
+    """The sweep of a task's runnable episodes, written to ``work/<task>/sweep.yaml`` and loaded."""
+    d = work / task.name
+    text = _sweep_text(task, suite.bases[task.name], runnable)
+    if od is not None:
+        od.make_dirs(f"work/{task.name}/out")
+        f = od.write_file(f"work/{task.name}/sweep.yaml", text.encode())
+    else:
+        (d / "out").mkdir(parents=True, exist_ok=True)
+        f = d / "sweep.yaml"
+        f.write_text(text)
+    return sweep_mod.load(f)
+
+
+def _run_sweeps(sweeps: list, executor: str, workers: int, scheduler: str | None, plugins: tuple[str, ...],
+                progress=None) -> None:
+    """Execute the tasks' sweeps ``[(sweep, out_dir), ...]``. Local ``workers`` > 1: whole sweeps
+    side by side, one per worker process, each stepping its batch in one thread (a task is a small
+    batch, 8 dev episodes, whose per-step Python costs more than its physics: one batch per task
+    pays it once; benchmarks/bench_suite.py measures it); otherwise one after another through the
+    sweep's own executor (Dask: ``--executor dask``, unchanged). A member's results do not depend
+    on the batch it shares (tests/test_bench_speed.py), so neither does the result on ``workers``."""
+    if executor == "local" and workers > 1 and len(sweeps) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(sweeps))) as pool:
+            for fut in [pool.submit(_execute_one, sw, out, plugins) for sw, out in sweeps]:
+                fut.result()
+        return
+    for sw, out in sweeps:  # nthread 1: one batch per task here too, whatever the machine's CPU count
+        sweep_mod.execute(sw, out, executor, workers, scheduler, plugins=plugins, progress=progress or _Quiet(), nthread=1)
+
+
+def _execute_one(sw, out: Path, plugins: tuple[str, ...]) -> None:
+    """One task's sweep in a worker process: its batch in this process's one thread."""
+    plugins_mod.load_all(plugins)
+    sweep_mod.execute(sw, out, "local", 1, plugins=plugins, progress=_Quiet(), nthread=1)
 
 
 class _Quiet:

@@ -90,10 +90,11 @@ class IntegralErrors(Accumulator):
             sm["a"] += a.sum(axis=0)
             sm["a2"] += np.einsum("ij,ij->j", px, px) + np.einsum("ij,ij->j", py, py) + np.einsum("ij,ij->j", th, th)
             sm["ta"] += np.einsum("ij,ij->j", t, a)
-        else:
+        else:  # the full blocks' arithmetic on the alive rows (0 after): a member's sums do not depend on its batch
             a = np.where(alive, a, 0.0)
+            px, py, th = (np.where(alive, v, 0.0) for v in (px, py, th))
             sm["a"] += a.sum(axis=0)
-            sm["a2"] += np.where(alive, px * px + py * py + th * th, 0.0).sum(axis=0)
+            sm["a2"] += np.einsum("ij,ij->j", px, px) + np.einsum("ij,ij->j", py, py) + np.einsum("ij,ij->j", th, th)
             sm["ta"] += (t * a).sum(axis=0)
 
     def result(self, b, final, failed, n_rows, m):
@@ -355,10 +356,12 @@ class BodyInputs(Accumulator):
         if full:
             self.energy += _dot0(v, v) + _dot0(w, w)
             self.tv += _sum0(np.abs(np.diff(v, axis=0))) + _sum0(np.abs(np.diff(w, axis=0)))
-        else:
-            self.energy += np.where(alive, v * v + w * w, 0.0).sum(axis=0)
+        else:  # the full blocks' arithmetic on the alive rows: a member's sums do not depend on its batch
+            vm, wm = np.where(alive, v, 0.0), np.where(alive, w, 0.0)
+            self.energy += _dot0(vm, vm) + _dot0(wm, wm)
             both = alive[1:] & alive[:-1]
-            self.tv += np.where(both, np.abs(v[1:] - v[:-1]) + np.abs(w[1:] - w[:-1]), 0.0).sum(axis=0)
+            self.tv += (_sum0(np.where(both, np.abs(v[1:] - v[:-1]), 0.0))
+                        + _sum0(np.where(both, np.abs(w[1:] - w[:-1]), 0.0)))
         if self.prev is not None:
             self.tv += np.where(self.prev_alive & alive[0], np.abs(v[0] - self.prev[0]) + np.abs(w[0] - self.prev[1]), 0.0)
         self.prev = (v[-1].copy(), w[-1].copy())

@@ -146,7 +146,7 @@ def existing(out_dir: Path, sweep: Sweep) -> set[str]:
 
 def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers: int = 1, scheduler: str | None = None,
             progress=None, stop_after: int | None = None, observer=None, plugins: tuple[str, ...] = (),
-            od: outputs.OutputDir | None = None, overwrite: bool = False, quiet: bool = False) -> dict:
+            od: outputs.OutputDir | None = None, overwrite: bool = False, quiet: bool = False, nthread: int = 0) -> dict:
     """Run the sweep's unfinished runs, write their records, then ``results.parquet``.
 
     ``observer(records)`` (e.g. :class:`ftctrl.recording.SweepRecorder.add`) sees the records
@@ -157,17 +157,18 @@ def execute(sweep: Sweep, out_dir: str | Path, executor: str = "local", workers:
     (:class:`ftctrl.progress.Progress`; none with ``quiet``). A run that failed on a MuJoCo
     warning gets a one-line note on stderr.
     ``od``: the output directory claimed before (:func:`ftctrl.outputs.claim`, kind ``sweep``);
-    otherwise ``out_dir`` is claimed here (``overwrite`` as ``--overwrite``).
+    otherwise ``out_dir`` is claimed here (``overwrite`` as ``--overwrite``). ``nthread``: the
+    threads of a physics batch run in this process (``workers`` 1; 0: every CPU).
     Returns counts: total, skipped (already done), ran, failed_runs (newly failed), failed_total
     (runs of the sweep that failed, resumed ones included), rows.
     """
     if od is None:
         od = outputs.claim(out_dir, "sweep", overwrite, names=SWEEP_FILES)
     with od:  # released here when claimed here (re-entrant when the caller holds it)
-        return _execute(sweep, od, executor, workers, scheduler, progress, stop_after, observer, plugins, quiet)
+        return _execute(sweep, od, executor, workers, scheduler, progress, stop_after, observer, plugins, quiet, nthread)
 
 
-def _execute(sweep, od, executor, workers, scheduler, progress, stop_after, observer, plugins, quiet) -> dict:
+def _execute(sweep, od, executor, workers, scheduler, progress, stop_after, observer, plugins, quiet, nthread) -> dict:
     out_dir = od.path
     od.make_dirs("runs")  # refused when runs/ is a link or not a directory: nothing is read through it
     done = existing(out_dir, sweep)
@@ -215,7 +216,7 @@ def _execute(sweep, od, executor, workers, scheduler, progress, stop_after, obse
                     handle(fut.result())
         else:
             for t in tasks[:stop_after]:
-                handle(run_task(t, target, sweep.timeseries, plugins=tuple(plugins)))
+                handle(run_task(t, target, sweep.timeseries, nthread, plugins=tuple(plugins)))
     finally:
         if own:
             progress.finish()
