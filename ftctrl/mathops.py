@@ -61,8 +61,14 @@ def wrap(x):
     never touched); NaN stays NaN."""
     if not isinstance(x, (float, int)):
         x = np.asarray(x, dtype=float)
-        y = x - _TAU * np.round(x / _TAU)
-        return np.where(y <= -math.pi, y + _TAU, y)
+        if x.ndim == 0:
+            y = x - _TAU * np.round(x / _TAU)
+            return np.where(y <= -math.pi, y + _TAU, y)
+        y = np.rint(x / _TAU)  # np.round's arithmetic (half to even) in place, without its Python wrapper
+        y *= _TAU
+        np.subtract(x, y, out=y)
+        np.add(y, _TAU, out=y, where=y <= -math.pi)
+        return y
     if not math.isfinite(x):
         return x - x  # NaN (inf - inf for an infinite angle)
     if -math.pi < x <= math.pi:

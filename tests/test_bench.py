@@ -388,6 +388,14 @@ def test_limit_runs_the_first_n_dev_seeds_and_partial_results_are_not_ranked_aga
     out2 = tmp_path / "quick2"
     assert cli.main(["bench", "run", "anftsmc/tuned", "--suite", str(p), "--out", str(out2), "-q", "--limit", "2"]) == 0
     assert cli.main(["bench", "compare", str(out), str(out2)]) == 0
+    # and make a board that says it is partial, at its top (a full board does not)
+    assert cli.main(["bench", "board", str(out), str(out2), "--out", str(tmp_path / "pb")]) == 0
+    md = (tmp_path / "pb" / "board.md").read_text()
+    assert "**Partial results** (`--limit 2`: the first 2 dev seeds of each task" in md.split("\n|", 1)[0]
+    assert json.loads((tmp_path / "pb" / "board.json").read_text())["limit"] == 2
+    assert cli.main(["bench", "board", str(outs["anftsmc/tuned"]), str(outs["aicardi1995/robotarium"]), "--out",
+                     str(tmp_path / "fb")]) == 0
+    assert "Partial" not in (tmp_path / "fb" / "board.md").read_text()
     assert cli.main(["bench", "verify", str(out)]) == 0
     assert "2 episodes of easy re-run, bit for bit identical" in capsys.readouterr().out
     # --limit at or above the number of dev seeds is a full run; the test split refuses it

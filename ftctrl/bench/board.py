@@ -121,8 +121,11 @@ def board(docs: list[dict]) -> dict:
         if label(d) in tests:
             entries[-1]["test"] = _held_out(tests[label(d)])
     first = docs[0]
-    return {"suite": first["provenance"]["manifest"]["suite"], "version": first["provenance"]["manifest"]["version"],
-            "manifest_sha256": first["provenance"]["manifest"]["sha256"], "split": first["split"], "entries": entries}
+    rec = {"suite": first["provenance"]["manifest"]["suite"], "version": first["provenance"]["manifest"]["version"],
+           "manifest_sha256": first["provenance"]["manifest"]["sha256"], "split": first["split"], "entries": entries}
+    if first.get("limit"):  # partial results (bench run --limit N; load_results refuses to mix them with full ones)
+        rec["limit"] = first["limit"]
+    return rec
 
 
 def _ci(v, ci) -> str:
@@ -139,7 +142,7 @@ def markdown(rec: dict, top: int | None = None) -> str:
         a = e["aggregate"]
         rows.append([str(e["rank"]), f"`{e['entry']}`", _ci(a["mean"], a["mean_ci"]), _ci(a["iqm"], a["iqm_ci"]),
                      f"{a.get('success_mean', 0.0):.2f}", f"{a['optimality_gap']:.3f}"])
-    out = [f"Suite `{rec['suite']}` version {rec['version']}, {rec['split']} split (manifest "
+    out = [partial_note(rec) + f"Suite `{rec['suite']}` version {rec['version']}, {rec['split']} split (manifest "
            f"`{rec['manifest_sha256'][:12]}`). Composite in [0, 1]: success x the weighted mean of the time, bound, "
            "effort and chattering scores; intervals: stratified bootstrap over episodes within tasks; the stress tier "
            "is left out of the aggregates.", "", markdown_table(head, rows)]
@@ -165,6 +168,13 @@ def markdown(rec: dict, top: int | None = None) -> str:
     out += ["", "Paired against the best baseline (composite differences on the same episodes):", "",
             markdown_table(head3, rows3)]
     return "\n".join(out)
+
+
+def partial_note(rec: dict) -> str:
+    """The board's first words when its results are partial (``bench run --limit N``), else nothing."""
+    n = rec.get("limit")
+    return (f"**Partial results** (`--limit {n}`: the first {n} dev seeds of each task, a quick check; not comparable "
+            "with a full board). ") if n else ""
 
 
 def _test_cell(e: dict, task: str) -> str:

@@ -335,8 +335,9 @@ class MujocoPlantBatch:
             for i in np.flatnonzero(singular):
                 self._reasons[i] = self._singular_reason
             failed_now |= singular
-        for i in np.flatnonzero(failed_now):
-            self._bad[:, i] = (x[i], y[i], th[i])
+        if failed_now.any():  # (flatnonzero costs more than any when, as nearly always, none failed)
+            for i in np.flatnonzero(failed_now):
+                self._bad[:, i] = (x[i], y[i], th[i])
         return z, failed_now
 
     def _record(self, sat) -> None:
