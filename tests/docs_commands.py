@@ -384,7 +384,7 @@ REGISTRY: dict[str, Doc] = {
     ".venv/bin/python benchmarks/rerun_cost.py [--quick] [--print-only]": _bench(),
     ".venv/bin/python benchmarks/single_run_speed.py [--reps 3] [--label before] [--profile]": _bench(),
     ".venv/bin/python benchmarks/ownership.py [--repeats N] [--print-only]": _bench(),
-    ".venv/bin/python benchmarks/bench_suite.py [--controller NAME/PRESET] [--workers 2]": _bench(),
+    ".venv/bin/python benchmarks/bench_suite.py [--workers 2] [--repeats 1] [--quick] [--render-only]": _bench(),
     ".venv/bin/python benchmarks/board.py [--workers 2] [--only NAME/PRESET ...] [--salt-file FILE] [--keep DIR [--reuse]] "
     "[--text-only]": _bench(),
     ".venv/bin/python benchmarks/tune_robot.py --keep DIR [--salt-file FILE]": _bench(),

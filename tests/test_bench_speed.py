@@ -2,8 +2,11 @@
 (its group-mates, their failures, the batch's size), so ``ftctrl bench run`` gives the same
 records whether its tasks run one after another or side by side in worker processes."""
 
+import json
 import tempfile
 from pathlib import Path
+
+import pytest
 
 from ftctrl import runner, scenario
 from ftctrl.bench import run as bench_run
@@ -36,3 +39,35 @@ def test_bench_records_are_the_same_run_in_one_process_or_in_two():
         two = bench_run.run_tasks(s, ctrl, "dev", None, Path(b), workers=2, **kw)
     assert len(one) == 4 and one == two
     assert {r["task"] for r in one if r["status"] == "ok"} >= {"robot_pushes"}  # the pushed episodes ran (batched)
+
+
+RECORD = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "bench_suite.json"
+
+
+def _bench_suite_script():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bench_suite_script", RECORD.parents[2] / "benchmarks" / "bench_suite.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_committed_suite_timing_section_and_episode_count_are_the_results_files():
+    if not RECORD.exists():
+        pytest.skip("no committed results yet (python benchmarks/bench_suite.py)")
+    rec = json.loads(RECORD.read_text())
+    docs = RECORD.parents[2] / "docs"
+    text = (docs / "benchmarks.md").read_text()
+    begin, end = "<!-- begin bench_suite -->\n", "\n<!-- end bench_suite -->"
+    assert text[text.index(begin) + len(begin):text.index(end)] == _bench_suite_script().render(rec).strip()
+    # every controller ran the whole default dev suite, and docs/bench.md says how many episodes that is
+    s = suite_mod.load("default")
+    n = len(s.spec.dev_seeds) * len(s.tasks)
+    assert rec["suite_episodes"] == n and all(r["episodes"] == n for r in rec["rows"])
+    assert f"{n} episodes" in (docs / "bench.md").read_text()
+    for r in rec["rows"]:  # the derived columns are the measured ones'
+        assert r["per_episode_s"] == pytest.approx(r["wall_s"] / r["episodes"], rel=1e-12)
+        assert r["per_episode_vs_cli"] == pytest.approx(r["per_episode_s"] / r["single_cli_s"], rel=1e-12)
+        assert r["wall_at_reference_s"] == pytest.approx(r["wall_s"] * r["raw_mj_step_per_s"] / rec["reference_rate"],
+                                                         rel=1e-12)

@@ -27,7 +27,8 @@ state; rewritten atomically) and ``sweep.json`` (the sweep, its expansion, versi
 Runs on one plant that differ only in their initial pose, disturbance and (MuJoCo) the model
 parameters of ``ftctrl.plants.mujoco.members.RULES`` are batched (at most ``batch`` members):
 on the ideal plant one vectorised loop, on the MuJoCo plant ``mujoco.batch.Batch`` with a model
-per member (not with raw ``mujoco.forces``), metrics streamed without a full log; all others
+per distinct model (noise, pushes and raw forces applied per member), metrics streamed without a
+full log; all others
 (``plant: both``, ``timeseries: true``) run one by one.
 
 Modules: :mod:`.axes` (the axis types and their registry), :mod:`.spec` (the sweep file, its
