@@ -4,7 +4,8 @@ a single ``ftctrl run`` of a comparable episode, for the costliest controllers (
 For each controller, interleaved rep by rep (best of ``--repeats``):
 
 - raw single-thread ``mj_step`` of the warehouse AMR (one call per step, a reset robot driving an
-  arc, as benchmarks/physics_speed.py), steps/s: the machine's speed, so that a reader can scale;
+  arc, as benchmarks/physics_speed.py), steps/s, just before and just after the suite (their mean
+  scales the suite's time): the machine's speed, so that a reader can scale;
 - one episode alone: the controller's first runnable dev episode of ``robot_clean`` (the AMR, 20 s
   at 1 ms, 20,000 control steps) run as ``ftctrl run FILE --plant mujoco`` in a new interpreter
   (start and imports included, what a user waits for), and in process (``runner.run``);
@@ -47,7 +48,7 @@ from ftctrl.tables import markdown_table, text_table  # noqa: E402
 
 CONTROLLERS = ("posq/robot", "aicardi1995_robust/robust_wide", "anftsmc/bench_tuned", "aicardi1995/robot_goal")
 SCENE = ROOT / "models" / "warehouse_amr" / "scene.xml"
-N_RAW = 12000
+N_RAW = 30000  # 0.2-0.5 s: a sample long enough not to be one lucky slice of a shared CPU
 REFERENCE_RATE = 66_000.0  # raw mj_step/s of the slow machine the target is stated for
 TARGET_S = 120.0  # the suite for one controller at that rate (issue 19, section 5)
 SINGLE_TASK = "robot_clean"
@@ -84,7 +85,7 @@ def time_cli(f: Path, out: Path) -> float:
     code = subprocess.run([sys.executable, "-m", "ftctrl", "run", str(f), "--plant", "mujoco", "--out", str(out),
                            "--quiet", "--overwrite"], capture_output=True, cwd=ROOT).returncode
     wall = time.perf_counter() - t0
-    if code != 0:
+    if code not in (0, 1):  # 1: the run failed (the episode did, e.g. at the tan(theta) singularity), files written
         raise RuntimeError(f"ftctrl run {f} exited {code}")
     return wall
 
@@ -94,7 +95,7 @@ def measure(s, ctrl_arg: str, workers: int, repeats: int, limit: int | None, tmp
     raws, clis, inproc, walls = [], [], [], []
     doc = None
     for rep in range(repeats):
-        raws.append(raw_rate())
+        before = raw_rate()
         clis.append(time_cli(f, tmp / "single"))
         t0 = time.perf_counter()
         runner.run(scn)
@@ -103,9 +104,11 @@ def measure(s, ctrl_arg: str, workers: int, repeats: int, limit: int | None, tmp
         doc = bench_run.run(s, ctrl_arg, out=tmp / f"bench-{rep}", workers=workers, quiet=True, overwrite=True,
                             limit=limit)
         walls.append(time.perf_counter() - t0)
+        raws.append((before, raw_rate()))  # just before and just after the suite: the machine's speed around it
     eps = doc["episodes"]
     n_eps, n_run = len(eps), sum(1 for e in eps if not str(e["failure"] or "").startswith("outside"))
-    wall, rate = min(walls), max(raws)
+    best = min(range(repeats), key=lambda i: walls[i])
+    wall, rate = walls[best], sum(raws[best]) / 2  # the fastest suite, at the mean rate around it
     per_ep = wall / n_eps
     return {"controller": ctrl_arg, "episodes": n_eps, "episodes_run": n_run, "wall_s": wall, "walls_s": walls,
             "per_episode_s": per_ep, "single_task": SINGLE_TASK, "single_index": index,
@@ -117,7 +120,7 @@ def measure(s, ctrl_arg: str, workers: int, repeats: int, limit: int | None, tmp
 
 def render(res: dict) -> str:
     """The docs/benchmarks.md section of a results file (the test checks it against the file)."""
-    head = ["controller", "episodes (run)", "suite [s]", "per episode [s]", "one `ftctrl run` [s]",
+    head = ["controller", "episodes (run)", "suite [s]", "per episode [s]", "one single run [s]",
             "per episode / one run", "raw mj_step [k/s]", f"suite at {REFERENCE_RATE / 1000:.0f} k/s [s]"]
     rows = [[r["controller"], f"{r['episodes']} ({r['episodes_run']})", f"{r['wall_s']:.1f}", f"{r['per_episode_s']:.2f}",
              f"{r['single_cli_s']:.2f}", f"{r['per_episode_vs_cli']:.2f}", f"{r['raw_mj_step_per_s'] / 1000:.0f}",
@@ -126,17 +129,19 @@ def render(res: dict) -> str:
     return "\n".join([
         "## The scored suite's run time", "",
         f"Written by `benchmarks/bench_suite.py` ({res['generated']}, {res['cpus']} CPUs, machine shared with other "
-        f"work: read the ratios): `ftctrl bench run CONTROLLER --suite default --workers {res['workers']}` on the dev "
-        f"split, end to end in process, best of {res['repeats']}; the default suite has "
+        f"work: read the ratios): the bench run command for each controller on the default suite's dev split with "
+        f"{res['workers']} workers, end to end in process, best of {res['repeats']}; the default suite has "
         f"{res['rows'][0]['episodes']} dev episodes (10 tasks x 8 seeds; a chained-form law cannot start from "
         "|theta0| >= pi/2, so it runs fewer: in brackets). Each task is one sweep whose episodes share one batch "
         "(MuJoCo tasks: `mujoco.batch`, `robot_pushes` included; the ideal tasks' 8 episodes run one by one, "
-        "cheaper below 16), the tasks side by side in the worker processes. One `ftctrl run` is the controller's first "
-        f"runnable `{SINGLE_TASK}` episode alone in a new interpreter (20 s at 1 ms on the AMR), raw mj_step the "
+        "cheaper below 16), the tasks side by side in the worker processes. One single run is the controller's first "
+        f"runnable `{SINGLE_TASK}` episode alone through the run command in a new interpreter (20 s at 1 ms on the AMR, "
+        "start and imports included), raw mj_step the "
         "AMR's single-thread rate, both measured in the same run, interleaved.", "",
         markdown_table(head, rows), "",
         f"The last column scales the suite's time to a machine whose raw mj_step runs at {REFERENCE_RATE / 1000:.0f} k/s "
-        f"(suite x rate / {REFERENCE_RATE / 1000:.0f} k/s; the target: at most {TARGET_S:.0f} s); its largest here is "
+        f"(suite x rate / {REFERENCE_RATE / 1000:.0f} k/s, the rate the mean of one sample just before and one just after "
+        f"the suite; the target: at most {TARGET_S:.0f} s); its largest here is "
         f"{worst:.0f} s. Numbers: `benchmarks/results/bench_suite.json`."])
 
 
