@@ -6,8 +6,8 @@ For each controller, interleaved rep by rep (best of ``--repeats``):
 - raw single-thread ``mj_step`` of the warehouse AMR (one call per step, a reset robot driving an
   arc, as benchmarks/physics_speed.py), steps/s, just before and just after the suite (their mean
   scales the suite's time): the machine's speed, so that a reader can scale;
-- one episode alone: the controller's first runnable dev episode of ``robot_clean`` (the AMR, 20 s
-  at 1 ms, 20,000 control steps) run as ``ftctrl run FILE --plant mujoco`` in a new interpreter
+- one episode alone: the controller's first dev episode of ``robot_clean`` that runs its whole
+  horizon (the AMR, 20 s at 1 ms, 20,000 control steps) run as ``ftctrl run FILE --plant mujoco`` in a new interpreter
   (start and imports included, what a user waits for), and in process (``runner.run``);
 - the suite: ``ftctrl bench run CONTROLLER --suite default --workers W`` on the dev split
   (``bench.run``, end to end in process: planning, every task's sweep, scoring, statistics, the
@@ -67,14 +67,23 @@ def raw_rate() -> float:
 
 
 def single_episode(s, ctrl_arg: str, tmp: Path):
-    """The controller's first runnable dev episode of :data:`SINGLE_TASK`: its scenario, written to
-    a file for ``ftctrl run``."""
+    """The controller's first dev episode of :data:`SINGLE_TASK` that runs the whole horizon (one
+    that fails early would cost less than an episode does), else its longest: its scenario,
+    written to a file for ``ftctrl run``."""
     ctrl = bench_run.controller_spec(ctrl_arg)
     task = next(t for t in s.tasks if t.name == SINGLE_TASK)
     base, _ = bench_run.task_base(s, task, ctrl)
     _, runnable, _, _ = bench_run.plan_task(s, task, ctrl, "dev", None)
-    ep, ov = runnable[0]
-    scn = bench_run.episode_scenario(s, task, base, ov)
+    longest = None
+    for ep, ov in runnable:
+        scn = bench_run.episode_scenario(s, task, base, ov)
+        (r,) = runner.run(scn)
+        rows = r.trajectory.n_rows
+        if longest is None or rows > longest[0]:
+            longest = (rows, ep, scn)
+        if r.trajectory.failure is None:
+            break
+    _, ep, scn = longest
     f = tmp / f"episode-{ctrl['name']}-{ctrl['preset']}.yaml"
     f.write_text(yaml.safe_dump(scn.to_dict(), sort_keys=False))
     return scn, f, ep.index
@@ -121,28 +130,34 @@ def measure(s, ctrl_arg: str, workers: int, repeats: int, limit: int | None, tmp
 def render(res: dict) -> str:
     """The docs/benchmarks.md section of a results file (the test checks it against the file)."""
     head = ["controller", "episodes (run)", "suite [s]", "per episode [s]", "one single run [s]",
-            "per episode / one run", "raw mj_step [k/s]", f"suite at {REFERENCE_RATE / 1000:.0f} k/s [s]"]
+            "per episode / one run", "one run in process [s]", "raw mj_step [k/s]",
+            f"suite at {REFERENCE_RATE / 1000:.0f} k/s [s]"]
     rows = [[r["controller"], f"{r['episodes']} ({r['episodes_run']})", f"{r['wall_s']:.1f}", f"{r['per_episode_s']:.2f}",
-             f"{r['single_cli_s']:.2f}", f"{r['per_episode_vs_cli']:.2f}", f"{r['raw_mj_step_per_s'] / 1000:.0f}",
-             f"{r['wall_at_reference_s']:.0f}"] for r in res["rows"]]
+             f"{r['single_cli_s']:.2f}", f"{r['per_episode_vs_cli']:.2f}", f"{r['single_in_process_s']:.2f}",
+             f"{r['raw_mj_step_per_s'] / 1000:.0f}", f"{r['wall_at_reference_s']:.0f}"] for r in res["rows"]]
     worst = max(r["wall_at_reference_s"] for r in res["rows"])
+    lo, hi = (f(r["per_episode_vs_in_process"] for r in res["rows"]) for f in (min, max))
     return "\n".join([
         "## The scored suite's run time", "",
         f"Written by `benchmarks/bench_suite.py` ({res['generated']}, {res['cpus']} CPUs, machine shared with other "
         f"work: read the ratios): the bench run command for each controller on the default suite's dev split with "
         f"{res['workers']} workers, end to end in process, best of {res['repeats']}; the default suite has "
-        f"{res['rows'][0]['episodes']} dev episodes (10 tasks x 8 seeds; a chained-form law cannot start from "
-        "|theta0| >= pi/2, so it runs fewer: in brackets). Each task is one sweep whose episodes share one batch "
+        f"{res['rows'][0]['episodes']} dev episodes (10 tasks x 8 seeds; an episode outside a controller's domain, "
+        "e.g. a chained-form law from |theta0| >= pi/2, is scored 0, not run: in brackets the episodes run). Each task "
+        "is one sweep whose episodes share one batch "
         "(MuJoCo tasks: `mujoco.batch`, `robot_pushes` included; the ideal tasks' 8 episodes run one by one, "
         "cheaper below 16), the tasks side by side in the worker processes. One single run is the controller's first "
-        f"runnable `{SINGLE_TASK}` episode alone through the run command in a new interpreter (20 s at 1 ms on the AMR, "
-        "start and imports included), raw mj_step the "
-        "AMR's single-thread rate, both measured in the same run, interleaved.", "",
+        f"`{SINGLE_TASK}` episode that runs its whole horizon, alone through the run command in a new interpreter "
+        "(20 s at 1 ms on the AMR, start and imports included), raw mj_step the AMR's single-thread rate, both "
+        "measured in the same run, interleaved.", "",
         markdown_table(head, rows), "",
         f"The last column scales the suite's time to a machine whose raw mj_step runs at {REFERENCE_RATE / 1000:.0f} k/s "
         f"(suite x rate / {REFERENCE_RATE / 1000:.0f} k/s, the rate the mean of one sample just before and one just after "
         f"the suite; the target: at most {TARGET_S:.0f} s); its largest here is "
-        f"{worst:.0f} s. Numbers: `benchmarks/results/bench_suite.json`."])
+        f"{worst:.0f} s. Against one run in process (no interpreter start, no imports) an episode of the suite costs "
+        f"{lo:.1f}-{hi:.1f}x with 2 workers: at 8 members a batch step's Python, per member, costs about what a single "
+        "run's scalar step does, so what the suite saves over 80 separate commands is mostly their start-up and "
+        "imports. Numbers: `benchmarks/results/bench_suite.json`."])
 
 
 def main() -> None:
