@@ -3,8 +3,13 @@
 Every control law and plant right-hand side in ftctrl is written once, against an ``Ops``
 backend, and evaluated either on Python floats (:data:`SCALAR`, the fast path for a single
 run) or on numpy arrays with a leading batch axis (:data:`ARRAY`, for sweeps). Only
-element-wise operations are used, so both backends compute the same numbers; the tests check
-that they agree.
+element-wise operations are used, and each is the same function on both backends, so both
+compute the same numbers bit for bit (tests/test_mathops_exact.py checks every one on random
+values): the C library's ``sin``, ``cos``, ``tan``, ``atan``, ``atan2``, ``expm1`` and ``pow``,
+the correctly rounded ``sqrt``. (numpy's own ``np.tanh`` is not the C library's: :meth:`Ops.tanh`
+is written through ``expm1``.) Powers go through :meth:`Ops.power`, never ``**`` on a variable:
+numpy's ``**`` (and ``np.power``) take ``x * x``, ``sqrt`` and ``1 / x`` for the exponents 2,
+0.5 and -1, where Python's float ``**`` calls ``pow``, and the two differ in the last bit.
 
 Conventions (paper, Section 2): ``sign(0) = 0`` and ``sig(x)^p = |x|^p sign(x)``.
 """
@@ -51,6 +56,10 @@ def _where_scalar(cond: bool, a: float, b: float) -> float:
     return a if cond else b
 
 
+def _pow_scalar(x: float, p: float) -> float:
+    return x**p  # CPython's float ** calls the C library's pow for finite x > 0
+
+
 _TAU = 2.0 * math.pi
 _PI = math.pi
 
@@ -81,7 +90,10 @@ class Ops:
     for the plants also ``copysign``, ``minimum``/``maximum`` (element-wise, of two), ``where(cond,
     a, b)`` and ``any`` (is any element true).
 
-    ``abs``, ``**`` and the comparisons and ``&``/``|`` of their results are Python's own
+    ``sqrt`` (correctly rounded on both), ``expm1`` and ``pow(x, p)`` (the C library's, element by
+    element); powers of a variable through :meth:`power`, ``tanh`` through :meth:`tanh`.
+
+    ``abs``, ``*`` and the comparisons and ``&``/``|`` of their results are Python's own
     operators, which work on floats and arrays alike.
     """
 
@@ -99,10 +111,30 @@ class Ops:
     maximum: Callable
     where: Callable
     any: Callable
+    sqrt: Callable
+    pow: Callable
+    expm1: Callable
+
+    def power(self, x, p: float):
+        """``x^p`` for ``x >= 0`` and a constant ``p``, the same bits on both backends: ``x * x`` for
+        p = 2, ``sqrt`` for p = 0.5, ``1 / x`` for p = -1 (numpy's choices), else ``pow``."""
+        if p == 2.0:
+            return x * x
+        if p == 0.5:
+            return self.sqrt(x)
+        if p == -1.0:
+            return 1.0 / x
+        return self.pow(x, p)
+
+    def tanh(self, x):
+        """``tanh(x) = sign(x) (1 - e^(-2|x|)) / (1 + e^(-2|x|))``, through ``expm1`` (no cancellation
+        near 0; within 1e-15 relative of ``np.tanh``, tests/test_mathops_exact.py)."""
+        e = self.expm1(-2.0 * abs(x))
+        return self.copysign(-e / (2.0 + e), x)
 
     def sig(self, x, p: float):
         """``sig(x)^p = |x|^p sign(x)`` (paper notation); ``sig(0)^p = 0`` for p > 0."""
-        return abs(x) ** p * self.sign(x)
+        return self.power(abs(x), p) * self.sign(x)
 
     def switch(self, x, width: float):
         """``sign(x)``, or the boundary-layer substitute ``sat(x / width)`` when ``width > 0``."""
@@ -114,6 +146,8 @@ class Ops:
 
 
 SCALAR = Ops("scalar", _sign_scalar, _sat_scalar, math.sin, math.cos, math.tan, math.atan, math.atan2, _sinc_scalar,
-             copysign=math.copysign, minimum=_min_scalar, maximum=_max_scalar, where=_where_scalar, any=bool)
+             copysign=math.copysign, minimum=_min_scalar, maximum=_max_scalar, where=_where_scalar, any=bool,
+             sqrt=math.sqrt, pow=_pow_scalar, expm1=math.expm1)
 ARRAY = Ops("array", np.sign, _sat_array, np.sin, np.cos, np.tan, np.arctan, np.arctan2, _sinc_array, copysign=np.copysign,
-            minimum=np.minimum, maximum=np.maximum, where=np.where, any=np.any)
+            minimum=np.minimum, maximum=np.maximum, where=np.where, any=np.any, sqrt=np.sqrt, pow=np.power,
+            expm1=np.expm1)

@@ -143,7 +143,7 @@ class Aicardi1995(Controller):
 
     def law(self, t, x, y, phi, memory, dt, ops):
         g = self.gains
-        e = (x * x + y * y) ** 0.5
+        e = ops.sqrt(x * x + y * y)
         theta = ops.atan2(-y + 0.0, -x + 0.0)  # + 0.0: no -0.0, so theta is in (-pi, pi] and 0 at e = 0
         alpha = ops.wrap(theta - phi)
         ca = ops.cos(alpha)

@@ -76,7 +76,7 @@ class Defoort2016(Controller):
                 g.mu3 * s + g.mu4 * ops.sig(s, 3.0), 0.5
             )  # (46), t <= T1
             return g.A0, tau1, memory, (s,)
-        tau0 = -g.kappa_mu1 * abs(z0) ** 2 * ops.sign(z0) - (g.zeta_mu1 + g.kappa_mu2) * ops.switch(z0, w)  # (45)
+        tau0 = -g.kappa_mu1 * ops.power(abs(z0), 2.0) * ops.sign(z0) - (g.zeta_mu1 + g.kappa_mu2) * ops.switch(z0, w)  # (45)
         tau1 = -g.v_i * ops.switch(z2, w)  # (46), t > T1
         return tau0, tau1, memory, (z0 * float("nan"),)
 

@@ -95,7 +95,8 @@ def sliding_u1(g: SwitchingGains, z1, z2, d0, d1, d2, ops: Ops):
     # (17) with dZ1/dt = A0 Z2 during t <= T1
     sigma = z1 + g.b * ops.sig(z1, g.beta2) + g.a * ops.sig(g.A0 * z2, g.beta1)
     # (19): equivalent control, for a general A0 (module docstring): the printed law times |A0|^(1 - beta1)
-    u_eq = -(1.0 / (g.beta1 * g.a)) * az2 ** (2.0 - g.beta1) * (1.0 + g.beta2 * g.b * az1 ** (g.beta2 - 1.0)) * ops.sign(z2)
+    u_eq = -(1.0 / (g.beta1 * g.a)) * ops.power(az2, 2.0 - g.beta1)
+    u_eq = u_eq * (1.0 + g.beta2 * g.b * ops.power(az1, g.beta2 - 1.0)) * ops.sign(z2)
     u_eq = u_eq * abs(g.A0) ** (1.0 - g.beta1)
     # (20): switching control with K1 = delta1 + h2, delta1 from (16); times sign(A0), through which U1 acts on sigma
     u_sw = -g.h1 * sigma - (d0 + d1 * az1 + d2 * az2 + g.h2) * ops.switch(sigma, g.boundary_layer)

@@ -115,23 +115,14 @@ class POSQ(Controller):
     def law(self, t, x, y, phi, memory, dt, ops):
         g = self.gains
         (old,) = memory
-        rho = (x * x + y * y) ** 0.5
+        rho = ops.sqrt(x * x + y * y)
         alpha = ops.wrap(ops.atan2(-y + 0.0, -x + 0.0) - phi)  # + 0.0: no -0.0 (atan2(0, 0) = 0 at the goal)
         beta = ops.wrap(-phi - alpha)
         beta = ops.where(abs(old - beta) > math.pi, old, beta)  # POSQ.hpp's oldBeta
-        v = g.K_rho * _tanh(ops, g.K_v * rho)
+        v = g.K_rho * ops.tanh(g.K_v * rho)
         omega = g.K_alpha * alpha + g.K_beta * beta
         if g.v_max > 0.0 or g.omega_max > 0.0:
             r = (abs(v) / g.v_max if g.v_max > 0.0 else 0.0) + (abs(omega) / g.omega_max if g.omega_max > 0.0 else 0.0)
             s = 2.0 / (1.0 + r + abs(r - 1.0))  # 1 / max(1, r)
             v, omega = s * v, s * omega
         return v, omega, (beta + 0.0 * rho,), (rho, alpha, beta)
-
-
-def _tanh(ops, u):
-    """tanh on floats (:data:`~ftctrl.mathops.SCALAR`) or arrays (:data:`~ftctrl.mathops.ARRAY`)."""
-    if ops.name == "scalar":
-        return math.tanh(u)
-    import numpy as np
-
-    return np.tanh(u)
