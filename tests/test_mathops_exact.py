@@ -49,14 +49,14 @@ def test_power_and_sig_give_the_same_bits_on_both_backends(p):
     assert _bits_differ(lambda v: SCALAR.sig(v, p), lambda v: ARRAY.sig(v, p), _values(5)[4:]) == 0
 
 
-def test_numpys_own_power_shortcuts_are_what_power_avoids():
+@pytest.mark.parametrize("p", [2.0, 0.5])
+def test_numpys_own_power_shortcuts_are_what_power_avoids(p):
     # the reason for Ops.power: Python's float ** is pow, numpy's ** is x * x / sqrt for 2 / 0.5;
     # pow differs from both in the last bit somewhere in these values (were it not so, the
     # shortcuts would be harmless, and this test would say so)
     x = _values(6, positive=True)
-    for p in (2.0, 0.5):
-        assert _bits_differ(lambda v: v**p, lambda v: v**p, x) > 0  # float ** against numpy's **
-        assert _bits_differ(lambda v: v**p, lambda v: ARRAY.power(v, p), x) > 0  # float ** against Ops.power
+    assert _bits_differ(lambda v: v**p, lambda v: v**p, x) > 0  # float ** against numpy's **
+    assert _bits_differ(lambda v: v**p, lambda v: ARRAY.power(v, p), x) > 0  # float ** against Ops.power
 
 
 def test_tanh_is_tanh_to_the_last_bits():
