@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mathops import wrap
-from .base import Accumulator, _dot0, _last_true, _sum0
+from .base import Accumulator, _add_chunks, _add_sum, _chunk_sums, _last_true, _steps
 from .fixed_time import fixed_time_metrics
 
 
@@ -81,20 +81,10 @@ class IntegralErrors(Accumulator):
         px, py, th = pose
         t = block[:, self.c["t"]]
         a = np.abs(px) + np.abs(py) + np.abs(th)
-        sm = self.sums
-        if full and px.shape[1] == 1:  # one run: the whole-signal sums
-            sm["a"] += _sum0(a)
-            sm["a2"] += _sum0(px * px + py * py + th * th)
-            sm["ta"] += _sum0(t * a)
-        elif full:
-            sm["a"] += a.sum(axis=0)
-            sm["a2"] += np.einsum("ij,ij->j", px, px) + np.einsum("ij,ij->j", py, py) + np.einsum("ij,ij->j", th, th)
-            sm["ta"] += np.einsum("ij,ij->j", t, a)
-        else:
-            a = np.where(alive, a, 0.0)
-            sm["a"] += a.sum(axis=0)
-            sm["a2"] += np.where(alive, px * px + py * py + th * th, 0.0).sum(axis=0)
-            sm["ta"] += (t * a).sum(axis=0)
+        sm, m = self.sums, (None if full else alive)  # per member, in chunks (base._chunk_sums): one arithmetic
+        sm["a"] = _add_sum(sm["a"], a, k0, m)
+        sm["a2"] = _add_sum(sm["a2"], px * px + py * py + th * th, k0, m)
+        sm["ta"] = _add_sum(sm["ta"], t * a, k0, m)
 
     def result(self, b, final, failed, n_rows, m):
         dt, sm = self.ctx.dt, self.sums
@@ -114,7 +104,7 @@ class InputEffort(Accumulator):
         self.energy = [z.copy() for _ in self.inputs]
         self.peak = [z.copy() for _ in self.inputs]
         self.tv = [z.copy() for _ in self.inputs]
-        self.prev = None
+        self.prev = self.prev_alive = None
 
     @classmethod
     def applies(cls, ctx):
@@ -123,19 +113,15 @@ class InputEffort(Accumulator):
 
     def update(self, k0, block, alive, full, pose):
         us = [block[:, self.c[n]] for n in self.inputs]
+        m = None if full else alive
         for i, u in enumerate(us):
+            self.energy[i] = _add_sum(self.energy[i], u * u, k0, m)
             if full:
-                self.energy[i] += _dot0(u, u)
                 self.peak[i] = np.maximum(self.peak[i], np.maximum(u.max(axis=0), -u.min(axis=0)))
-                self.tv[i] += _sum0(np.abs(np.diff(u, axis=0)))
             else:
-                self.energy[i] += np.where(alive, u * u, 0.0).sum(axis=0)
                 self.peak[i] = np.maximum(self.peak[i], np.where(alive, np.abs(u), 0.0).max(axis=0))
-                both = alive[1:] & alive[:-1]
-                self.tv[i] += np.where(both, np.abs(u[1:] - u[:-1]), 0.0).sum(axis=0)
-        if self.prev is not None:  # across the block boundary
-            for i, u in enumerate(us):
-                self.tv[i] += np.where(self.prev_alive & alive[0], np.abs(u[0] - self.prev[i]), 0.0)
+            d, kd, md = _steps(u, None if self.prev is None else self.prev[i], k0, alive, self.prev_alive)
+            self.tv[i] = _add_sum(self.tv[i], d, kd, md)  # the steps from the row before the block on
         self.prev = [u[-1].copy() for u in us]
         self.prev_alive = alive[-1].copy()
 
@@ -172,7 +158,7 @@ class Saturation(Accumulator):
 
     def update(self, k0, block, alive, full, pose):
         v = block[:, self.c["saturated"]]
-        self.sat += _sum0(v if full else np.where(alive, v, 0.0))
+        self.sat = _add_sum(self.sat, v, k0, None if full else alive)
 
     def result(self, b, final, failed, n_rows, m):
         if not n_rows:
@@ -205,7 +191,7 @@ class Physics(Accumulator):
         self.peak_torque = np.maximum(self.peak_torque, np.maximum(col("torque_l").max(axis=0), col("torque_r").max(axis=0)))
         lat = col("slip_lateral")
         self.peak_lat = np.maximum(self.peak_lat, lat.max(axis=0))
-        self.lat2 += _sum0(lat * lat)
+        self.lat2 = _add_sum(self.lat2, lat * lat, k0, None if full else alive)
         self.peak_long = np.maximum(self.peak_long, np.maximum(col("slip_long_l").max(axis=0), col("slip_long_r").max(axis=0)))
 
     def result(self, b, final, failed, n_rows, m):
@@ -279,7 +265,7 @@ class RateLimited(Accumulator):
 
     def update(self, k0, block, alive, full, pose):
         v = block[:, self.c["rate_limited"]]
-        self.n += _sum0(v if full else np.where(alive, v, 0.0))
+        self.n = _add_sum(self.n, v, k0, None if full else alive)
 
     def result(self, b, final, failed, n_rows, m):
         if not n_rows:
@@ -341,7 +327,7 @@ class BodyInputs(Accumulator):
         self.logged = all(n in ctx.names for n in ("v_cmd", "omega_cmd"))
         z = np.zeros(ctx.batch)
         self.energy, self.tv = z.copy(), z.copy()
-        self.prev = None
+        self.prev, self.prev_alive = (None, None), None
 
     def _speeds(self, block):
         c = self.c
@@ -352,15 +338,11 @@ class BodyInputs(Accumulator):
 
     def update(self, k0, block, alive, full, pose):
         v, w = self._speeds(block)
-        if full:
-            self.energy += _dot0(v, v) + _dot0(w, w)
-            self.tv += _sum0(np.abs(np.diff(v, axis=0))) + _sum0(np.abs(np.diff(w, axis=0)))
-        else:
-            self.energy += np.where(alive, v * v + w * w, 0.0).sum(axis=0)
-            both = alive[1:] & alive[:-1]
-            self.tv += np.where(both, np.abs(v[1:] - v[:-1]) + np.abs(w[1:] - w[:-1]), 0.0).sum(axis=0)
-        if self.prev is not None:
-            self.tv += np.where(self.prev_alive & alive[0], np.abs(v[0] - self.prev[0]) + np.abs(w[0] - self.prev[1]), 0.0)
+        m = None if full else alive  # per member, in chunks (base._chunk_sums); v and w apart, added chunk by chunk
+        self.energy = _add_chunks(self.energy, _chunk_sums(v * v, k0, m) + _chunk_sums(w * w, k0, m))
+        dv, kd, md = _steps(v, self.prev[0], k0, alive, self.prev_alive)
+        dw, _, _ = _steps(w, self.prev[1], k0, alive, self.prev_alive)
+        self.tv = _add_chunks(self.tv, _chunk_sums(dv, kd, md) + _chunk_sums(dw, kd, md))
         self.prev = (v[-1].copy(), w[-1].copy())
         self.prev_alive = alive[-1].copy()
 

@@ -62,15 +62,63 @@ def _last_true(mask: np.ndarray, k0: int) -> np.ndarray:
     return np.where(mask.any(axis=0), k0 + n - 1 - rev, -1)
 
 
-def _sum0(v: np.ndarray) -> np.ndarray:
-    """Sum over the rows of (rows, batch); a batch of one sums its column as a 1-D array
-    (numpy's pairwise sum, the same numbers as a whole-signal ``np.sum``)."""
-    return v.sum(axis=0) if v.shape[1] != 1 else v[:, 0].sum(keepdims=True)
+SUM_ROWS = 100  # the rows of one chunk of a member's sums (ftctrl.loop.BLOCK_ROWS, the batch loop's block)
 
 
-def _dot0(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Per member, sum over the rows of a * b."""
-    return np.einsum("ij,ij->j", a, b) if a.shape[1] != 1 else _sum0(a * b)
+def _chunk_sums(v: np.ndarray, k0: int, alive: np.ndarray | None = None) -> np.ndarray:
+    """Per member, the sum of each chunk of rows of ``v`` (rows, batch), row ``i`` being row
+    ``k0 + i`` of the run; chunks of :data:`SUM_ROWS` rows aligned at row 0 of the run (the first
+    and last may be partial). Returns (batch, chunks).
+
+    One arithmetic for every path: each chunk is a contiguous row of that member's values alone,
+    summed by numpy's pairwise sum, so a member's chunk sums depend on nothing but its own
+    values: not on the batch size, nor on how its run is split into blocks (at multiples of
+    SUM_ROWS), nor on its batch-mates. With ``alive`` (rows, batch), over each member's alive
+    rows only (0.0 for a chunk without any): a member that fails sums the rows it ran, as its
+    run alone does."""
+    vt = np.ascontiguousarray(v.T)
+    B, n = vt.shape
+    first = min(n, -k0 % SUM_ROWS)  # rows before the first chunk boundary
+    m = (n - first) // SUM_ROWS
+    edges = [0, *([first] if first else []), *range(first + SUM_ROWS, first + m * SUM_ROWS + 1, SUM_ROWS)]
+    edges += [n] if edges[-1] < n else []
+    out = np.empty((B, len(edges) - 1))
+    if m:
+        out[:, bool(first):bool(first) + m] = vt[:, first:first + m * SUM_ROWS].reshape(B, m, SUM_ROWS).sum(axis=2)
+    for c, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+        if hi - lo != SUM_ROWS:  # a partial chunk
+            out[:, c] = vt[:, lo:hi].sum(axis=1)
+    if alive is not None:
+        at = alive.T
+        for j in np.flatnonzero(~at.all(axis=1)):  # a member that is not alive on every row
+            for c, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+                out[j, c] = vt[j, lo:hi][at[j, lo:hi]].sum()
+    return out
+
+
+def _add_chunks(total: np.ndarray, chunks: np.ndarray) -> np.ndarray:
+    """``total`` (batch,) plus each member's chunk sums (batch, chunks), added one chunk at a time
+    in order (the same additions whether the chunks come in one block or in many)."""
+    if chunks.shape[1] == 1:
+        return total + chunks[:, 0]
+    return np.cumsum(np.concatenate([total[:, None], chunks], axis=1), axis=1)[:, -1]  # (sequential: accumulate)
+
+
+def _add_sum(total: np.ndarray, v: np.ndarray, k0: int, alive: np.ndarray | None = None) -> np.ndarray:
+    """``total`` plus each member's sum of ``v`` (rows, batch) over the block (:func:`_chunk_sums`)."""
+    return _add_chunks(total, _chunk_sums(v, k0, alive))
+
+
+def _steps(u: np.ndarray, prev, k0: int, alive: np.ndarray, prev_alive):
+    """``|u[k] - u[k-1]|`` for the block's rows k (rows k0 ..), the first against ``prev`` (the row
+    before the block; none for the run's first block): ``(steps, k0 of the steps, their mask)``,
+    the mask (both rows alive) None where all are."""
+    if prev is not None:
+        u, alive, k = np.concatenate([prev[None], u]), np.concatenate([prev_alive[None], alive]), k0
+    else:
+        k = k0 + 1
+    both = alive[1:] & alive[:-1]
+    return np.abs(np.diff(u, axis=0)), k, (None if both.all() else both)
 
 
 @dataclass(frozen=True)
