@@ -1,16 +1,18 @@
-"""The MuJoCo physics of one episode does not depend on how it is run: the single plant
+"""One episode does not depend on how it is run, bit for bit. The MuJoCo physics: the single plant
 (``MujocoPlant``, what ``ftctrl run`` and the Gym env step) and the batched plant
 (``MujocoPlantBatch``, what ``ftctrl bench`` steps for a group of episodes) given the same inputs
-give the same poses and fed states, bit for bit, whatever the member's batch-mates. (The control
-law and the metric sums are where single and batched runs differ in the last bits:
-benchmarks/batch_exactness.py.)"""
+give the same poses and fed states, whatever the member's batch-mates. The whole episode: its
+trajectory and its metrics alone (``runner.run``: the scalar law, ``metrics.compute``) equal
+those of the same episode in a batch of one, of five, and of five with a failing batch-mate (the
+batched law, the streamed metrics), with ``==`` (benchmarks/batch_exactness.py counts it on
+suite episodes)."""
 
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from ftctrl import plants, runner, scenario
+from ftctrl import loop, plants, runner, scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = ["plant=mujoco", "duration=0.4", "controller.name=aicardi1995", "controller.preset=robot",
@@ -41,3 +43,42 @@ def test_the_batched_plant_steps_a_member_as_the_single_plant_does(mates):
         zb, failed = batch.step(k, v, w, alive)
         assert not failed.any()
         assert single.final_pose() == batch.true_final(0), k
+
+
+LAWS = [("anftsmc", "physics"), ("aicardi1995", "robot"), ("posq", "robot"), ("defoort2016", "tuned")]
+MATES = [(1.2, 0.8, 0.3), (0.9, 1.1, 0.5), (-1.0, 0.5, 0.2), (0.7, -0.9, -0.3)]
+PUSH = "disturbance.D0=[{type: step, amplitude: 1.0e8, start: 0.15}]"  # the failing mate: pushed off at 0.15 s
+
+
+def _episode(plant, name, preset, *extra):
+    base = ROOT / "scenarios" / ("physics_case1_anftsmc.yaml" if plant == "mujoco" else "paper_case1_anftsmc.yaml")
+    sets = [f"plant={plant}", "duration=0.35", "control_dt=1.0e-3", f"controller.name={name}", f"controller.preset={preset}"]
+    return scenario.load(base, [*sets, *extra])  # 350 steps: three full blocks of 100 rows and a partial one
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+
+
+@pytest.mark.parametrize("plant", ["ideal", "mujoco"])
+@pytest.mark.parametrize(("name", "preset"), LAWS)
+def test_an_episode_alone_equals_it_in_a_batch_of_any_size_with_failing_mates_or_not(plant, name, preset):
+    me, pushed = _episode(plant, name, preset), _episode(plant, name, preset, PUSH)
+    ic = (me.initial.x, me.initial.y, me.initial.theta)
+    one = runner.run(me)[0]
+    assert one.trajectory.failure is None and one.trajectory.n_rows == me.n_steps
+    groups = {"alone": [me], "of five": [me] * 5, "of five, one failing": [me, me, pushed, me, me]}
+    for label, members in groups.items():
+        ics = [ic, *MATES][: len(members)]
+        res = runner.run_batch_metrics(me, plant, ics, members=members, nthread=1)  # streamed: blocks of 100 rows
+        assert res[0]["failure"] is None and res[0]["metrics"] == one.metrics, label
+        assert all(res[0]["final"][k] == v for k, v in one.trajectory.final.items()), label
+        assert [r["failure"] is None for r in res[1:]] == [m is me for m in members[1:]], label
+        if pushed in members:  # fails inside the second block, while the others go on
+            assert 150 < round(res[2]["failure"].t / me.control_dt) < 200
+        opts = {"split": False, "full_log": True} if plant == "mujoco" else {}
+        (batch,) = runner.make_batch(me, plant, ics, members=members, nthread=1, **opts)
+        tr = loop.simulate_batch(me.controller.build(), batch, me.n_steps)[0]  # the full log
+        assert set(tr.columns) == set(one.trajectory.columns)
+        for k, col in one.trajectory.columns.items():
+            assert _same(tr.columns[k], col), (label, k)

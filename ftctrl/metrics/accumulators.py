@@ -312,9 +312,10 @@ class FixedTime(Accumulator):
 # the metrics every run gets, in this order (their keys in this order in summary.json)
 class BodyInputs(Accumulator):
     """The body speeds the controller asked for, the same quantity for every controller (what
-    ``ftctrl bench`` scores effort and chattering on): ``v_cmd, omega_cmd`` where the run logs them
-    (unicycle controllers, the MuJoCo plant), else from a chained controller's inputs through (8)
-    at its own fed heading, v = u0 sqrt(1 + z2^2), omega = u1 / (1 + z2^2).
+    ``ftctrl bench`` scores effort and chattering on): a chained controller's inputs through (8)
+    at its own fed heading, v = u0 sqrt(1 + z2^2), omega = u1 / (1 + z2^2) (also where the MuJoCo
+    plant logs its ``v_cmd, omega_cmd``: a streamed batch has no such columns, and one formula
+    keeps a run's numbers the same on every path), else a unicycle controller's ``v_cmd, omega_cmd``.
     ``energy_body`` = int (v^2 + omega^2) dt [m^2/s + rad^2/s], ``tv_body`` = (TV(v) + TV(omega)) /
     duration [m/s^2 + rad/s^2] (:func:`total_variation_rate`)."""
 
@@ -324,7 +325,7 @@ class BodyInputs(Accumulator):
 
     def __init__(self, ctx):
         super().__init__(ctx)
-        self.logged = all(n in ctx.names for n in ("v_cmd", "omega_cmd"))
+        self.logged = not all(n in ctx.names for n in ("u0", "u1", "z2"))
         z = np.zeros(ctx.batch)
         self.energy, self.tv = z.copy(), z.copy()
         self.prev, self.prev_alive = (None, None), None

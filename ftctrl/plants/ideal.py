@@ -62,7 +62,7 @@ def chained_vw_rhs(s, v, omega, d0, d1, ops: Ops):
     """Eq. (9) with held ``(v, omega)``: ``U0 = v cos(theta)``, ``U1 = omega sec^2(theta)``,
     ``theta = atan(Z2)`` (so ``cos(theta) = 1 / sqrt(1 + Z2^2)``)."""
     q = 1.0 + s[2] * s[2]
-    u0 = v / q**0.5
+    u0 = v / ops.sqrt(q)  # (not q ** 0.5: pow on floats, sqrt on arrays)
     return (u0 + d0, u0 * s[2], omega * q + d1)
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ...mathops import Ops
+from ...mathops import ARRAY, SCALAR, Ops
 from ..base import disturbance_singularity_reason as _disturbance_reason
 from ..base import singularity_reason  # noqa: F401  (the one wording, for the plant and the batch)
 
@@ -76,4 +76,5 @@ def disturbance_singularity_reason(theta_max: float) -> str:
 def traction_ratios(fx, fy, tau, force_available, torque_available):
     """``(|F| / F_available, |tau| / tau_available)``: the horizontal chassis force ``(fx, fy)`` [N]
     and yaw torque ``tau`` [N m] held over a step against what the wheels carry (floats or arrays)."""
-    return (fx * fx + fy * fy) ** 0.5 / force_available, abs(tau) / torque_available
+    f2 = fx * fx + fy * fy  # sqrt on floats and arrays alike (``** 0.5`` would be pow on floats)
+    return (SCALAR if isinstance(f2, float) else ARRAY).sqrt(f2) / force_available, abs(tau) / torque_available
