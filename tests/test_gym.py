@@ -173,14 +173,21 @@ def test_the_mujoco_env_equals_the_bench_episode_bit_for_bit_where_the_bench_run
     assert rec["status"] == "ok" and rec["energy_body"] > 0.0  # a run that moved: the compared numbers are not 0
 
 
-def test_the_mujoco_env_equals_the_single_run_exactly_and_the_batched_bench_within_a_bound(robot_suite, tmp_path):
+def test_the_mujoco_env_equals_the_single_run_and_the_batched_bench_exactly(tmp_path, monkeypatch):
     # MuJoCo: the env drives the single plant (MujocoPlant), so it equals `ftctrl run` of the
     # episode's scenario bit for bit. ftctrl bench runs a group of two or more MuJoCo episodes on
-    # the batched plant: its physics is the single plant's bit for bit, but the batched control
-    # law (numpy: x ** 0.5 is sqrt, Python floats: the C library's pow) and the metric sums
-    # (row by row per block for two or more members, pairwise for one) differ in the last bits
-    # (benchmarks/batch_exactness.py, benchmarks/results/batch_exactness.json): here bounded.
-    s, recs, finals = _bench(robot_suite, "aicardi1995/robot", tmp_path, "robot_short")
+    # the batched plant: its physics is the single plant's bit for bit, the batched law computes
+    # the scalar law's bits (mathops: Ops.power, sqrt) and the streamed metrics sum as the single
+    # run does (per member, in chunks of 100 rows), so the env's record and final state are the
+    # bench's with == (benchmarks/batch_exactness.py, benchmarks/results/batch_exactness.json).
+    # One CPU seen: the bench steps its three episodes as one batch (it splits a batch over the CPUs)
+    from ftctrl.plants.mujoco import entry
+
+    monkeypatch.setattr(entry.os, "cpu_count", lambda: 1)
+    robot_suite = tmp_path / "gymrobot3.yaml"
+    robot_suite.write_text(ROBOT.replace("dev_seeds: [1, 2]", "dev_seeds: [1, 2, 3]"))
+    robot_suite = str(robot_suite)
+    s, recs, finals = _bench(robot_suite, "aicardi1995/robot", tmp_path / "b", "robot_short")
     env = StabilizeEnv("robot_short", robot_suite)
     pol = ControllerPolicy(env, "aicardi1995/robot")
     for i, seed in enumerate(s.spec.dev_seeds):
@@ -191,11 +198,9 @@ def test_the_mujoco_env_equals_the_single_run_exactly_and_the_batched_bench_with
         single = runner.run(scn)[0]
         assert rec["metrics"] == single.metrics
         assert all(rec["final"][k] == single.trajectory.final[k] for k in ("t", "x", "y", "theta", "x_fb", "y_fb", "theta_fb"))
-        for k in ("x", "y", "theta"):
-            assert rec["final"][k] == pytest.approx(finals[i][k], rel=1e-7, abs=1e-9)
-        for k in ("settling_time", "final_window_error", "energy_body", "tv_body", "composite"):
-            assert (rec[k] is None) == (recs[i][k] is None), k
-            assert rec[k] is None or rec[k] == pytest.approx(recs[i][k], rel=1e-6, abs=1e-9), k
+        assert all(rec["final"][k] == finals[i][k] for k in ("x", "y", "theta"))
+        assert {k: rec[k] for k in (*KEYS, "composite")} == {k: recs[i][k] for k in (*KEYS, "composite")}
+        assert rec["energy_body"] > 0.0  # a run that moved: the compared numbers are not 0
 
 
 def test_the_vector_env_with_a_controller_equals_the_batched_bench_exactly(robot_suite, tmp_path):
