@@ -1,19 +1,18 @@
-"""Where a suite episode's result depends on how it is run: one by one (``ftctrl run``, the Gym env,
-``ftctrl bench`` for a task it does not batch) or batched with 0, 1 or more other episodes.
+"""Whether a suite episode's result depends on how it is run: one by one (``ftctrl run``, the Gym env,
+``ftctrl bench`` for a task it does not batch) or batched with 0, 1 or more other episodes, failing or not.
 
 For the first ``--episodes`` dev episodes of each task, each episode is run (1) on its own
-(``runner.run``: the scalar law, ``metrics.compute``), (2) as a batch of one and (3) in one
-batch with the others (``runner.run_batch_metrics``, one thread: the vectorised law, the
-streamed metrics), and the final pose and the scored metrics are compared bit for bit. Two
-causes are counted on the single run's own trajectory, so that they are not confused with
-physics:
-
-- ``law``: control steps where the controller's scalar law (Python floats) and its batched law
-  (numpy arrays) give different inputs for the same fed state: Python's ``x ** 0.5`` and
-  ``x ** 2.0`` call the C library's ``pow``, numpy's call ``sqrt`` and ``x * x``;
-- ``sums``: ``energy_body`` summed over the whole signal pairwise (``metrics.compute``, a batch of
-  one) against row by row in blocks of 100 (a batch of two or more: numpy reduces a (rows,
-  members) block row by row).
+(``runner.run``: the scalar law, ``metrics.compute``), (2) as a batch of one, (3) in one batch
+with the others and (4) in that batch with one more member that fails (the first episode pushed
+off by a 1e8 step on D0 at a third of the horizon) (``runner.run_batch_metrics``, one thread:
+the vectorised law, the streamed metrics), and the final pose and the scored metrics are
+compared bit for bit. ``law`` counts, on the single run's own trajectory, the control steps where
+the controller's scalar law (Python floats) and its batched law (numpy arrays) give different
+inputs for the same fed state (0 since both compute the same bits: ``mathops.Ops.power``, ``sqrt``,
+``tanh``; before, Python's ``x ** 0.5`` and ``x ** 2.0`` called the C library's ``pow`` where
+numpy's called ``sqrt`` and ``x * x``). The metric sums are one arithmetic on every path (per
+member, chunks of 100 rows each summed pairwise, the chunk sums added in order:
+``ftctrl.metrics.base._chunk_sums``).
 
 Prints a table and writes benchmarks/results/batch_exactness.json. Run:
 ``.venv/bin/python benchmarks/batch_exactness.py [--quick]`` (``--quick``: 3 s episodes, 2 tasks).
@@ -61,27 +60,14 @@ def _law_steps(scn, traj) -> int:
     return int(n)
 
 
-def _sums(traj) -> bool:
-    """Whether energy_body's pairwise whole-signal sum differs from the row-by-row block sum."""
-    c = traj.columns
-    if "v_cmd" not in c:
-        return False
-    q = c["v_cmd"] * c["v_cmd"], c["omega_cmd"] * c["omega_cmd"]
-    pairwise = q[0].sum() + q[1].sum()
-    blocks = 0.0
-    for r in range(0, len(q[0]), 100):
-        blocks += float(np.cumsum(q[0][r:r + 100])[-1]) + float(np.cumsum(q[1][r:r + 100])[-1])
-    return bool(pairwise != blocks)
-
-
 def table(doc: dict) -> str:
     """The Markdown table docs/gym.md shows (tests/test_gym.py checks it is there, as written here)."""
     from ftctrl.tables import markdown_table
 
     head = ["controller", "task", "episodes", "single != batched", "single != batch of one", "batch of one != batched",
-            "final pose differs", "law: steps that differ", "energy sums differ"]
+            "single != batched beside a failing mate", "final pose differs", "law: steps that differ"]
     body = [[f"`{r['controller']}`", f"`{r['task']}`", r["episodes"], r["single_vs_batch"], r["single_vs_alone"],
-             r["alone_vs_batch"], r["final_differs"], r["law_steps"], r["sums_differ"]] for r in doc["rows"]]
+             r["alone_vs_batch"], r["single_vs_failing"], r["final_differs"], r["law_steps"]] for r in doc["rows"]]
     return markdown_table(head, body)
 
 
@@ -105,8 +91,12 @@ def main() -> None:
             ics = [(c.initial.x, c.initial.y, c.initial.theta) for c in scns]
             plant = task.plant
             together = runner.run_batch_metrics(scns[0], plant, ics, members=scns, nthread=1)
+            push = [{"type": "step", "amplitude": 1e8, "start": scns[0].duration / 3.0}]
+            mate = bench_run.episode_scenario(s, task, base, {**runnable[0][1], **extra, "disturbance.D0": push})
+            beside = runner.run_batch_metrics(scns[0], plant, [*ics, ics[0]], members=[*scns, mate], nthread=1)
+            assert beside[-1]["failure"] is not None, "the pushed mate did not fail"
             row = {"controller": ctrl, "task": name, "episodes": len(scns), "single_vs_batch": 0, "single_vs_alone": 0,
-                   "alone_vs_batch": 0, "final_differs": 0, "law_steps": 0, "sums_differ": 0}
+                   "alone_vs_batch": 0, "single_vs_failing": 0, "final_differs": 0, "law_steps": 0}
             for i, scn in enumerate(scns):
                 one = runner.run(scn)[0]
                 alone = runner.run_batch_metrics(scn, plant, [ics[i]], members=[scn], nthread=1)[0]
@@ -114,9 +104,9 @@ def main() -> None:
                 row["single_vs_batch"] += not _same(m1, mb)
                 row["single_vs_alone"] += not _same(m1, ma)
                 row["alone_vs_batch"] += not _same(ma, mb)
+                row["single_vs_failing"] += not _same(m1, beside[i]["metrics"])
                 row["final_differs"] += any(one.trajectory.final[k] != together[i]["final"][k] for k in ("x", "y", "theta"))
                 row["law_steps"] += _law_steps(scn, one.trajectory)
-                row["sums_differ"] += _sums(one.trajectory)
             rows.append(row)
             print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
     doc = {"what": __doc__.splitlines()[0], "quick": args.quick, "keys_compared": KEYS, "rows": rows,

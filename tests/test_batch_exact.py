@@ -52,6 +52,10 @@ PUSH = "disturbance.D0=[{type: step, amplitude: 1.0e8, start: 0.15}]"  # the fai
 
 def _episode(plant, name, preset, *extra):
     base = ROOT / "scenarios" / ("physics_case1_anftsmc.yaml" if plant == "mujoco" else "paper_case1_anftsmc.yaml")
+    # the unicycle (7), only the failing mate has a D0; the heading passes pi/2 - theta_margin, a failure only
+    # where the member's own D0 makes (8) singular (the ideal batch checks that per member)
+    if plant == "ideal, undisturbed":
+        plant, extra = "ideal", ("ideal.model=unicycle", "disturbance.preset=none", "initial.theta=1.55", *extra)
     sets = [f"plant={plant}", "duration=0.35", "control_dt=1.0e-3", f"controller.name={name}", f"controller.preset={preset}"]
     return scenario.load(base, [*sets, *extra])  # 350 steps: three full blocks of 100 rows and a partial one
 
@@ -60,10 +64,11 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
-@pytest.mark.parametrize("plant", ["ideal", "mujoco"])
+@pytest.mark.parametrize("setting", ["ideal", "ideal, undisturbed", "mujoco"])
 @pytest.mark.parametrize(("name", "preset"), LAWS)
-def test_an_episode_alone_equals_it_in_a_batch_of_any_size_with_failing_mates_or_not(plant, name, preset):
-    me, pushed = _episode(plant, name, preset), _episode(plant, name, preset, PUSH)
+def test_an_episode_alone_equals_it_in_a_batch_of_any_size_with_failing_mates_or_not(setting, name, preset):
+    me, pushed = _episode(setting, name, preset), _episode(setting, name, preset, PUSH)
+    plant = setting.split(",")[0]
     ic = (me.initial.x, me.initial.y, me.initial.theta)
     one = runner.run(me)[0]
     assert one.trajectory.failure is None and one.trajectory.n_rows == me.n_steps

@@ -329,6 +329,9 @@ class IdealPlantBatch(_IdealBase):
         self.D_at, self.D_mid, self.D_end = sample_disturbance(disturbance, dt, n_steps)
         self._d0_singular = (not self.check_theta and not self.body
                              and not self._d0_is_zero(self.D_at[0], self.D_mid[0], self.D_end[0]))
+        if self._d0_singular and self.D_at[0].ndim == 2:  # members with their own D0: per member, as each alone
+            self._d0_singular = np.array([not self._d0_is_zero(*(d[0][:, i] for d in (self.D_at, self.D_mid, self.D_end)))
+                                          for i in range(self.batch)])
         if isinstance(disturbance, Disturbance):
             self.d_bounds = sampled_bounds(disturbance, self.D_at[0], self.D_at[1])
         else:  # per member, for the metrics
@@ -370,7 +373,8 @@ class IdealPlantBatch(_IdealBase):
             s = rk4(self.rhs, self._s, self.dt, u0, u1, da, dm, db, ARRAY)
         lim = self.state_limit
         a0, a1 = np.abs(s[0]), np.abs(s[1])
-        if self.model == "chained" or self.check_theta or self._d0_singular:
+        d0s = self._d0_singular  # bool, or per member
+        if self.model == "chained" or self.check_theta or np.all(d0s):
             amax = self.z2_max if self.model == "chained" else self.theta_max
             a2 = np.abs(s[2])
             # the common case, every member inside (a NaN fails every comparison, as below): three
@@ -381,6 +385,8 @@ class IdealPlantBatch(_IdealBase):
             ok = (a0 <= lim) & (a1 <= lim) & (a2 <= amax)
         else:
             ok = (a0 <= lim) & (a1 <= lim) & np.isfinite(s[2])
+            if np.any(d0s):  # the heading limit only where the member's own D0 makes it singular
+                ok &= ~d0s | (np.abs(s[2]) <= self.theta_max)
         if ok.all():  # the common case
             failed_now = ~ok
         else:
@@ -401,7 +407,9 @@ class IdealPlantBatch(_IdealBase):
     def failure_state(self, i: int) -> tuple[str, dict]:
         """Reason and state of member ``i`` that failed in the last ``step``."""
         s = tuple(float(v[i]) for v in self._bad)
-        return (_reason(s, self.model, self.state_limit, self.theta_max, self.z2_max, self._d0_singular),
+        d0s = self._d0_singular
+        d0s = bool(d0s[i]) if isinstance(d0s, np.ndarray) else d0s
+        return (_reason(s, self.model, self.state_limit, self.theta_max, self.z2_max, d0s),
                 _state(s, self.model))
 
 
