@@ -4,7 +4,8 @@
 For the first ``--episodes`` dev episodes of each task, each episode is run (1) on its own
 (``runner.run``: the scalar law, ``metrics.compute``), (2) as a batch of one, (3) in one batch
 with the others and (4) in that batch with one more member that fails (the first episode pushed
-off by a 1e8 step on D0 at a third of the horizon) (``runner.run_batch_metrics``, one thread:
+off by a 1e8 step on D0 at a third of the horizon; "n/a" where the task maps no disturbance
+and the mate does not fail) (``runner.run_batch_metrics``, one thread:
 the vectorised law, the streamed metrics), and the final pose and the scored metrics are
 compared bit for bit. ``law`` counts, on the single run's own trajectory, the control steps where
 the controller's scalar law (Python floats) and its batched law (numpy arrays) give different
@@ -67,7 +68,8 @@ def table(doc: dict) -> str:
     head = ["controller", "task", "episodes", "single != batched", "single != batch of one", "batch of one != batched",
             "single != batched beside a failing mate", "final pose differs", "law: steps that differ"]
     body = [[f"`{r['controller']}`", f"`{r['task']}`", r["episodes"], r["single_vs_batch"], r["single_vs_alone"],
-             r["alone_vs_batch"], r["single_vs_failing"], r["final_differs"], r["law_steps"]] for r in doc["rows"]]
+             r["alone_vs_batch"], "n/a" if r["single_vs_failing"] is None else r["single_vs_failing"], r["final_differs"],
+             r["law_steps"]] for r in doc["rows"]]
     return markdown_table(head, body)
 
 
@@ -94,7 +96,7 @@ def main() -> None:
             push = [{"type": "step", "amplitude": 1e8, "start": scns[0].duration / 3.0}]
             mate = bench_run.episode_scenario(s, task, base, {**runnable[0][1], **extra, "disturbance.D0": push})
             beside = runner.run_batch_metrics(scns[0], plant, [*ics, ics[0]], members=[*scns, mate], nthread=1)
-            assert beside[-1]["failure"] is not None, "the pushed mate did not fail"
+            pushed_off = beside[-1]["failure"] is not None  # not where the task maps no disturbance (robot_clean)
             row = {"controller": ctrl, "task": name, "episodes": len(scns), "single_vs_batch": 0, "single_vs_alone": 0,
                    "alone_vs_batch": 0, "single_vs_failing": 0, "final_differs": 0, "law_steps": 0}
             for i, scn in enumerate(scns):
@@ -104,9 +106,12 @@ def main() -> None:
                 row["single_vs_batch"] += not _same(m1, mb)
                 row["single_vs_alone"] += not _same(m1, ma)
                 row["alone_vs_batch"] += not _same(ma, mb)
-                row["single_vs_failing"] += not _same(m1, beside[i]["metrics"])
+                if pushed_off:
+                    row["single_vs_failing"] += not _same(m1, beside[i]["metrics"])
                 row["final_differs"] += any(one.trajectory.final[k] != together[i]["final"][k] for k in ("x", "y", "theta"))
                 row["law_steps"] += _law_steps(scn, one.trajectory)
+            if not pushed_off:
+                row["single_vs_failing"] = None
             rows.append(row)
             print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
     doc = {"what": __doc__.splitlines()[0], "quick": args.quick, "keys_compared": KEYS, "rows": rows,
