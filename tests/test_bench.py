@@ -339,11 +339,10 @@ def test_rerun_save_records_the_k_worst_episodes_of_each_task(tmp_path, capsys):
         sweep_rec = next(json.loads(q.read_text()) for q in (out / "work" / r["task"] / "out" / "runs").glob("*.json")
                          if json.loads(q.read_text())["index"] == r["index"])
         final = sweep_rec["rows"][0]["final"]
-        # the recorded run ends where the scored episode ended: exactly on the ideal plant (run alone
-        # in both); within 1e-12 on MuJoCo, whose episodes were batched (the batch's step sums in
-        # another order, last-digit differences)
-        tol = 0.0 if r["task"] == "easy" else 1e-12
-        assert all(abs(r["final"][k] - final[k]) <= tol for k in ("x", "y", "theta"))
+        # the recorded run ends where the scored episode ended, exactly: on the ideal plant (run alone
+        # in both) and on MuJoCo, whose episodes were batched (one arithmetic on every path:
+        # tests/test_batch_exact.py)
+        assert all(r["final"][k] == final[k] for k in ("x", "y", "theta"))
         assert r["status"] == ep["status"] == sweep_rec["rows"][0]["status"]
         t, v, metrics_md = _rrd_states(f)
         assert t[0] == 0.0 and v[0].tolist() == [ep["x0"], ep["y0"], ep["theta0"]]  # this episode's start
