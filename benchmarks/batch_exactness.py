@@ -4,8 +4,7 @@
 For the first ``--episodes`` dev episodes of each task, each episode is run (1) on its own
 (``runner.run``: the scalar law, ``metrics.compute``), (2) as a batch of one, (3) in one batch
 with the others and (4) in that batch with one more member that fails (the first episode pushed
-off by a 1e8 step on D0 at a third of the horizon; "n/a" where the task maps no disturbance
-and the mate does not fail) (``runner.run_batch_metrics``, one thread:
+off by a 1e8 step on D0 at a third of the horizon; "n/a" where that does not fail it) (``runner.run_batch_metrics``, one thread:
 the vectorised law, the streamed metrics), and the final pose and the scored metrics are
 compared bit for bit. ``law`` counts, on the single run's own trajectory, the control steps where
 the controller's scalar law (Python floats) and its batched law (numpy arrays) give different
@@ -96,7 +95,7 @@ def main() -> None:
             push = [{"type": "step", "amplitude": 1e8, "start": scns[0].duration / 3.0}]
             mate = bench_run.episode_scenario(s, task, base, {**runnable[0][1], **extra, "disturbance.D0": push})
             beside = runner.run_batch_metrics(scns[0], plant, [*ics, ics[0]], members=[*scns, mate], nthread=1)
-            pushed_off = beside[-1]["failure"] is not None  # not where the task maps no disturbance (robot_clean)
+            pushed_off = beside[-1]["failure"] is not None  # (not on the default suite's robot tasks)
             row = {"controller": ctrl, "task": name, "episodes": len(scns), "single_vs_batch": 0, "single_vs_alone": 0,
                    "alone_vs_batch": 0, "single_vs_failing": 0, "final_differs": 0, "law_steps": 0}
             for i, scn in enumerate(scns):
