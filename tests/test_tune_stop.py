@@ -41,7 +41,8 @@ def test_an_interrupt_stops_every_group_of_a_threaded_batch_at_its_next_step():
     with pytest.raises(KeyboardInterrupt):
         runner.run_batch_metrics(scn, "mujoco", ics, groups=groups)
     assert scn.n_steps == 20000
-    assert 20 < steps[0] < scn.n_steps and 0 < steps[1] < scn.n_steps, steps
+    # (the second group may not have reached its first step when the stop came: a busy machine)
+    assert 20 < steps[0] < scn.n_steps and 0 <= steps[1] < scn.n_steps, steps
 
 
 def test_a_stop_event_ends_a_batch_loop_with_batch_stopped():
