@@ -3,10 +3,12 @@
 # by none yet. Each task says why it is here. Change anything here and bump `version`: results are
 # comparable only within one version (their manifests hold this file's SHA-256).
 name: default
-version: "1.1"
+version: "1.2"
 description: "stabilise a unicycle robot to the origin: the ideal model, then the MuJoCo warehouse AMR and TurtleBot3 Burger, clean to hard"
 # SHA-256 of the maintainers' held-out salt (never stored here): `--split test --salt-file FILE`.
-commitment: 7c50f46d08e0b3ac843765b4c170f88d549e7f7e4395511e54ccfcbe4acb69cf
+# 1.2 (2026-12-23): the tasks of 1.1 with a new salt, since the salt behind 1.1's commitment
+# (7c50f46d...) was lost with the machine that held it: 1.1's test split can no longer be run.
+commitment: 339a38f908e9c0e8d15d297274fc043861c74e50f7ecd1aba714c595ad54ccdf
 dev_seeds: [11, 12, 13, 14, 15, 16, 17, 18]
 test_episodes: 20
 control_dt: 1.0e-3
