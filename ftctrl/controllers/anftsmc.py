@@ -72,7 +72,8 @@ class ANFTSMC(SwitchingController):
         # previous gains (trial 0). Study: benchmarks/results/tune_anftsmc_robot/. Command:
         # ftctrl tune anftsmc/bench_tuned --suite default --tasks robot_clean,robot_body_disturbance
         # --gains T1,h1,h2,a,K2,boundary_layer --start-at-preset --trials 10 --seed 1 --workers 1
-        # --preset-name bench_tuned (run 4 times on one --out).
+        # --preset-name bench_tuned (run 4 times on one --out). On unseen episodes (suite 1.2) it scores
+        # 0.092 dev / 0.093 test against physics's 0.088 / 0.088: the study's gain did not generalise.
         "bench_tuned": ANFTSMCGains(a=1.7543441499620631, h2=0.9911719866258343, h1=0.25706974377533376,
                                     boundary_layer=0.27142332013341386, T1=8.502449734576654, K2=1.049072647293005),
     }
