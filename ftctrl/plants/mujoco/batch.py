@@ -157,9 +157,10 @@ class MujocoPlantBatch:
         traction per member (the normal load of its model, the friction of its model or its own)
         and each member's metric constants from it."""
         B, p = self.batch, self.proto
-        raw = [_raw_forces(c, q, None if friction is None else float(mu)) for c, q, mu in
-               zip(mine, each, friction if friction is not None else [None] * B)]
-        self._forces = BatchForces(raw, p.chassis) if any(r is not None for r in raw) else None
+        raw = (_raw_forces(c, q, None if friction is None else float(mu)) for c, q, mu in
+               zip(mine, each, friction if friction is not None else [None] * B))  # one member at a time
+        forces = BatchForces(raw, p.chassis, B)
+        self._forces = forces if any(c.forces or c.pushes.on for c in mine) else None
         self.traction = None
         consts = [{} for _ in range(B)]
         if self._use_d or self._forces is not None:

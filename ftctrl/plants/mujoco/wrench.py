@@ -14,6 +14,7 @@ their rates are sampled at the midpoint of each hold.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import mujoco
@@ -238,26 +239,41 @@ class BatchForces:
     """:class:`RawForces` of many members (``mujoco.forces`` and ``mujoco.pushes``, one per member,
     None: none), added into a batch's bound ``xfrc_applied`` with a leading member axis. Slot ``j``
     holds item ``j`` of every member with the same body, frame and point (zeros for the others), so
-    each member gets the arithmetic of its single run, item by item (adding 0 changes nothing)."""
+    each member gets the arithmetic of its single run, item by item (adding 0 changes nothing).
 
-    def __init__(self, per_member: list[RawForces | None], chassis: int):
-        B = len(per_member)
-        slots: dict[tuple, np.ndarray] = {}  # (j, body, body frame, point) -> (n_steps, batch, 6)
+    A slot keeps only the steps where some member's item is not zero (a push lasts a few steps of
+    the horizon), and the members are taken one at a time: ``count`` pushes of B members cost the
+    pushes' own steps, not ``count x n_steps x B`` rows (about 1 MB per push and member at 20 s)."""
+
+    def __init__(self, per_member: Iterable[RawForces | None], chassis: int, batch: int):
+        parts: dict[tuple, list] = {}  # (j, body, body frame, point) -> [(member, its steps, their rows), ...]
+        bodies = {chassis}
         for i, rf in enumerate(per_member):
-            for j, (bid, body_frame, point, comps) in enumerate(rf.items if rf is not None else ()):
-                key = (j, bid, body_frame, tuple(point.tolist()))
-                if key not in slots:
-                    slots[key] = np.zeros((comps.shape[0], B, 6))
-                slots[key][:, i] = comps
-        self.items = [(bid, bf, np.array(pt), comps) for (_, bid, bf, pt), comps in sorted(slots.items(), key=lambda s: s[0][0])]
-        self.bodies = sorted({chassis} | {b for rf in per_member if rf is not None for b in rf.bodies})
+            if rf is None:
+                continue
+            bodies |= set(rf.bodies)
+            for j, (bid, body_frame, point, comps) in enumerate(rf.items):
+                on = np.flatnonzero((comps != 0.0).any(axis=1))  # NaN counts as not zero
+                parts.setdefault((j, bid, body_frame, tuple(point.tolist())), []).append((i, on, comps[on]))
+        self.items = []  # (body, body frame, point, steps, rows (len(steps), batch, 6))
+        self._at: dict[int, list[tuple[int, int]]] = {}  # step -> [(item, row), ...]
+        for (_, bid, bf, pt), got in sorted(parts.items(), key=lambda s: s[0][0]):
+            steps = np.unique(np.concatenate([on for _, on, _ in got]))
+            rows = np.zeros((len(steps), batch, 6))
+            for i, on, vals in got:
+                rows[np.searchsorted(steps, on), i] = vals
+            for r, k in enumerate(steps.tolist()):
+                self._at.setdefault(k, []).append((len(self.items), r))
+            self.items.append((bid, bf, np.array(pt), steps, rows))
+        self.bodies = sorted(bodies)
         self.chassis = chassis
 
     def add(self, xfrc, xpos, xmat, xipos, k: int) -> None:
         """Add step ``k``'s forces of every member into ``xfrc`` (batch, nbody, 6), cleared by the
         caller; ``xpos``, ``xmat``, ``xipos``: the members' bound data (:meth:`RawForces.add`)."""
-        for bid, body_frame, point, comps in self.items:
-            force, torque = comps[k, :, :3], comps[k, :, 3:]
+        for item, row in self._at.get(k, ()):  # the items not zero at step k (the others would add 0)
+            bid, body_frame, point, _, rows = self.items[item]
+            force, torque = rows[row, :, :3], rows[row, :, 3:]
             R = xmat[:, bid].reshape(-1, 3, 3)
             if body_frame:
                 force = np.matmul(R, force[:, :, None])[:, :, 0]
