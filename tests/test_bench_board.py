@@ -2,10 +2,10 @@
 benchmarks/results/leaderboard.json gives (benchmarks/board.py writes all three), and the record's
 numbers are the statistics of its own entries."""
 
-import importlib.util
 import json
 from pathlib import Path
 
+import benchmark_script
 import pytest
 
 from ftctrl.bench import stats
@@ -15,10 +15,7 @@ RECORD = ROOT / "benchmarks" / "results" / "leaderboard.json"
 
 
 def _board_script():
-    spec = importlib.util.spec_from_file_location("board_script", ROOT / "benchmarks" / "board.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return benchmark_script.load("board")
 
 
 @pytest.fixture(scope="module")

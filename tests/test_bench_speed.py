@@ -6,6 +6,7 @@ import json
 import tempfile
 from pathlib import Path
 
+import benchmark_script
 import pytest
 
 from ftctrl import runner, scenario
@@ -45,12 +46,7 @@ RECORD = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "bench
 
 
 def _bench_suite_script():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("bench_suite_script", RECORD.parents[2] / "benchmarks" / "bench_suite.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return benchmark_script.load("bench_suite")
 
 
 def test_the_committed_suite_timing_section_and_episode_count_are_the_results_files():

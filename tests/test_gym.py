@@ -472,11 +472,9 @@ def test_the_committed_ppo_numbers_match_their_results_file():
 
 def test_docs_quote_the_batch_exactness_table_as_recorded():
     """docs/gym.md's table of where single and batched runs differ, from benchmarks/results/batch_exactness.json."""
-    import importlib.util
+    import benchmark_script
 
-    spec = importlib.util.spec_from_file_location("batch_exactness", ROOT / "benchmarks" / "batch_exactness.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = benchmark_script.load("batch_exactness")
     doc = json.loads(mod.OUT.read_text())
     assert not doc["quick"] and doc["rows"]
     assert mod.table(doc) in (ROOT / "docs" / "gym.md").read_text()

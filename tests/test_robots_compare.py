@@ -2,10 +2,10 @@
 section is what its results file benchmarks/results/robots_compare.json gives
 (benchmarks/robots_compare.py writes both), and the file holds the runs it says."""
 
-import importlib.util
 import json
 from pathlib import Path
 
+import benchmark_script
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -13,10 +13,7 @@ RECORD = ROOT / "benchmarks" / "results" / "robots_compare.json"
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("robots_compare_script", ROOT / "benchmarks" / "robots_compare.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return benchmark_script.load("robots_compare")
 
 
 @pytest.fixture(scope="module")

@@ -6,10 +6,10 @@ step's trajectory bit for bit, failure included. The docs section is what
 benchmarks/single_run_speed.py renders from its results file, and the file's ratios are the
 ones its times give."""
 
-import importlib.util
 import json
 from pathlib import Path
 
+import benchmark_script
 import numpy as np
 import pytest
 
@@ -60,10 +60,7 @@ def test_a_pushed_robot_takes_the_general_step():
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("single_run_speed_script", ROOT / "benchmarks" / "single_run_speed.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return benchmark_script.load("single_run_speed")
 
 
 @pytest.fixture(scope="module")

@@ -191,7 +191,6 @@ def test_the_committed_bench_tuned_preset_is_the_study_s_best_trial():
 
 
 def test_docs_quote_the_study_and_the_scores_as_recorded():
-    import importlib.util
 
     root = RECORD.parents[2]
     text = (root / "docs" / "tune.md").read_text()
@@ -200,8 +199,8 @@ def test_docs_quote_the_study_and_the_scores_as_recorded():
     assert f"dev score on the two tasks {doc['best']['value']:.3f}" in text
     assert f"against {float(rows[0]['value']):.3f} for the previous `bench_tuned` (trial 0" in text
     assert f"{doc['trials']['complete']} complete trials" in text
-    spec = importlib.util.spec_from_file_location("tune_robot", root / "benchmarks" / "tune_robot.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    import benchmark_script
+
+    mod = benchmark_script.load("tune_robot")
     scores = json.loads(mod.OUT.read_text())
     assert mod.table(scores) in text
