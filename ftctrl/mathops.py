@@ -151,7 +151,44 @@ class Ops:
     wrap = staticmethod(wrap)  # the one angle wrap (the module's): (-pi, pi]
 
 
-SCALAR = Ops("scalar", _sign_scalar, _sat_scalar, math.sin, math.cos, math.tan, math.atan, math.atan2, _sinc_scalar,
+class _ScalarOps(Ops):
+    """:class:`Ops` on Python floats with :meth:`power`, :meth:`sig` and :meth:`switch` written out
+    in one function each (the single run's hot path: one call where the generic methods make three
+    or four). The same operations in the same order as the generic methods with this backend's
+    ``sqrt``, ``pow``, ``sign`` and ``sat``, so the same bits (tests/test_mathops_exact.py)."""
+
+    @staticmethod
+    def power(x, p: float):
+        if p == 2.0:
+            return x * x
+        if p == 0.5:
+            return math.sqrt(x)
+        if p == -1.0:
+            return 1.0 / x
+        return x**p
+
+    @staticmethod
+    def sig(x, p: float):
+        a = abs(x)
+        if p == 2.0:
+            a = a * a
+        elif p == 0.5:
+            a = math.sqrt(a)
+        elif p == -1.0:
+            a = 1.0 / a
+        else:
+            a = a**p
+        return a * (1.0 if x > 0.0 else (-1.0 if x < 0.0 else (x if x != x else 0.0)))  # _sign_scalar(x)
+
+    @staticmethod
+    def switch(x, width: float):
+        if width > 0.0:
+            x = x / width
+            return 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)  # _sat_scalar(x / width)
+        return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (x if x != x else 0.0))  # _sign_scalar(x)
+
+
+SCALAR = _ScalarOps("scalar", _sign_scalar, _sat_scalar, math.sin, math.cos, math.tan, math.atan, math.atan2, _sinc_scalar,
              copysign=math.copysign, minimum=_min_scalar, maximum=_max_scalar, where=_where_scalar, any=bool,
              sqrt=math.sqrt, pow=_pow_scalar, expm1=math.expm1)
 ARRAY = Ops("array", np.sign, _sat_array, np.sin, np.cos, np.tan, np.arctan, np.arctan2, _sinc_array, copysign=np.copysign,

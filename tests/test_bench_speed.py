@@ -34,11 +34,11 @@ def test_bench_records_are_the_same_run_in_one_process_or_in_two():
     # workers 1: the tasks one after another in this process; 2: side by side, a task per process
     s = suite_mod.load("default")
     ctrl = bench_run.controller_spec("aicardi1995_robust/robust_wide")
-    kw = {"tasks": ["ideal_clean", "robot_pushes"], "limit": 2}
+    kw = {"tasks": ["ideal_clean", "robot_pushes"], "limit": 1}  # one seed a task: two tasks, two processes
     with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
         one = bench_run.run_tasks(s, ctrl, "dev", None, Path(a), workers=1, **kw)
         two = bench_run.run_tasks(s, ctrl, "dev", None, Path(b), workers=2, **kw)
-    assert len(one) == 4 and one == two
+    assert len(one) == 2 and one == two
     assert {r["task"] for r in one if r["status"] == "ok"} >= {"robot_pushes"}  # the pushed episodes ran (batched)
 
 

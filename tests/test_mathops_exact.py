@@ -40,6 +40,23 @@ def test_every_binary_op_gives_the_same_bits_on_both_backends(name):
     assert _bits_differ(getattr(SCALAR, name), getattr(ARRAY, name), _values(2), _values(3)) == 0
 
 
+@pytest.mark.parametrize("p", [2.0, 0.5, -1.0, 3.0, 5.0 / 3.0, 0.3])
+def test_the_scalar_backends_written_out_power_sig_and_switch_are_the_generic_methods(p):
+    # SCALAR's power/sig/switch are one function each (the single run's hot path): the same bits as
+    # Ops' generic methods on the same primitives, zeros, NaN and infinities included
+    from ftctrl.mathops import Ops
+
+    x = np.concatenate([_values(6), [np.nan, np.inf, -np.inf, 5e-324, -5e-324]])
+    for fn in ("power", "sig", "switch"):
+        arg = abs(x) if fn == "power" else x
+        for width in ((0.0, 0.01, 2.5) if fn == "switch" else (p,)):
+            generic = getattr(Ops, fn).__get__(SCALAR)  # the dataclass's method, bound to the scalar primitives
+            ok = [v for v in arg.tolist() if not (fn != "switch" and v == 0.0 and p < 0.0)]  # 0 ** -p raises on floats
+            a = np.array([generic(v, width) for v in ok])
+            b = np.array([getattr(SCALAR, fn)(v, width) for v in ok])
+            assert type(SCALAR).__name__ != "Ops" and np.array_equal(a.view(np.int64), b.view(np.int64)), (fn, width)
+
+
 # 2, 0.5 and -1: numpy's ** and np.power take x*x, sqrt, 1/x; the others: the gains' exponents
 # (nftsmc/anftsmc beta1 = 5/3, beta1 - 1, 2 - beta1, alpha1, alpha2; defoort2016's 3) and a few more
 @pytest.mark.parametrize("p", [2.0, 0.5, -1.0, 3.0, 5.0 / 3.0, 2.0 / 3.0, 1.0 / 3.0, 1.2, 0.3, 1.5, 0.25, 4.0, 1.0])

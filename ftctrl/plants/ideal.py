@@ -34,6 +34,7 @@ from ..disturbances import Disturbance
 from ..mathops import ARRAY, SCALAR, Ops
 from . import PlantEntry, register
 from .base import Plant, RunFailure, disturbance_singularity_reason, singularity_reason
+from .inverse_map import chained_to_unicycle, wheel_commands
 
 Model = Literal["chained", "unicycle"]
 
@@ -97,14 +98,18 @@ def rk4(f, s, h, u0, u1, da, dm, db, ops: Ops):
 
 
 def rk4_n(f, s, h, u0, u1, da, dm, db):
-    """Classical RK4 for a state of any length (floats): the actuated unicycle."""
+    """Classical RK4 for the actuated unicycle's five states ``(x, y, theta, v, omega)`` (floats),
+    written out (no per-stage generators: the single run's hot path)."""
     hh = 0.5 * h
+    s0, s1, s2, s3, s4 = s
     k1 = f(s, u0, u1, da[0], da[1])
-    k2 = f(tuple(a + hh * b for a, b in zip(s, k1)), u0, u1, dm[0], dm[1])
-    k3 = f(tuple(a + hh * b for a, b in zip(s, k2)), u0, u1, dm[0], dm[1])
-    k4 = f(tuple(a + h * b for a, b in zip(s, k3)), u0, u1, db[0], db[1])
+    k2 = f((s0 + hh * k1[0], s1 + hh * k1[1], s2 + hh * k1[2], s3 + hh * k1[3], s4 + hh * k1[4]), u0, u1, dm[0], dm[1])
+    k3 = f((s0 + hh * k2[0], s1 + hh * k2[1], s2 + hh * k2[2], s3 + hh * k2[3], s4 + hh * k2[4]), u0, u1, dm[0], dm[1])
+    k4 = f((s0 + h * k3[0], s1 + h * k3[1], s2 + h * k3[2], s3 + h * k3[3], s4 + h * k3[4]), u0, u1, db[0], db[1])
     h6 = h / 6.0
-    return tuple(a + h6 * (p + 2.0 * q + 2.0 * r + w) for a, p, q, r, w in zip(s, k1, k2, k3, k4))
+    return (s0 + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]), s1 + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            s2 + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]), s3 + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            s4 + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]))
 
 
 def actuated_rhs(tau_v: float, tau_w: float, body: bool = False):
@@ -256,8 +261,6 @@ class IdealPlant(_IdealBase, Plant):
         return self._s[:3]
 
     def _step_actuated(self, k, a, b):
-        from .inverse_map import chained_to_unicycle, wheel_commands
-
         s = self._s
         if self.input_coordinates == "chained":  # (8) inverted once per hold, at its start (as on the robot)
             v_c, w_c = chained_to_unicycle(SCALAR, a, b, s[2])
