@@ -254,10 +254,14 @@ CASES = {
 def test_baseline_settles_from_five_decades_of_initial_distance(case):
     name, model, preset, duration, dt, bound = CASES[case]
     times = []
-    for r, init in initials():
-        (run,) = runner.run(scn(name, init, model, preset=preset, duration=duration, control_dt=dt))
-        assert run.status == "ok", (r, init, run.trajectory.failure)
-        ts = settling(run)
+    starts = initials()
+    # one batch (each member equals its single run bit for bit: tests/test_batch_exact.py); the
+    # settling time is the metric's, tolerance 0.01 m / rad with the heading modulo 2 pi (= settling())
+    s = scn(name, starts[0][1], model, preset=preset, duration=duration, control_dt=dt)
+    assert s.metrics.tolerance == 0.01
+    for (r, init), res in zip(starts, runner.run_ideal_batch_metrics(s, [init for _, init in starts]), strict=True):
+        assert res["failure"] is None, (r, init, res["failure"])
+        ts = res["metrics"]["settling_time"]
         assert ts is not None and ts <= bound, (r, init, ts)
         times.append((r, ts))
     # the distance decays exponentially: settling grows at most logarithmically with it, or linearly

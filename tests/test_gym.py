@@ -237,28 +237,30 @@ try:
     mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
 except Exception:
     ftctrl.gym.StabilizeEnv.metadata = {"render_modes": [], "render_fps": 30}  # no GL here: the render check is skipped
-env = gymnasium.make("ftctrl/Stabilize-v0", task=sys.argv[1], suite=sys.argv[2]).unwrapped
-with warnings.catch_warnings(record=True) as caught:
-    warnings.simplefilter("always")
-    check_env(env)
-print("CHECKED", ftctrl.gym.StabilizeEnv.metadata["render_modes"])
-for w in caught:
-    print("WARNING", str(w.message).replace(chr(10), " "))
+for which, task, suite in zip(sys.argv[1::3], sys.argv[2::3], sys.argv[3::3]):
+    env = gymnasium.make("ftctrl/Stabilize-v0", task=task, suite=suite).unwrapped
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    print(which, "CHECKED", ftctrl.gym.StabilizeEnv.metadata["render_modes"])
+    for w in caught:
+        print(which, "WARNING", str(w.message).replace(chr(10), " "))
 """
 
 
-@pytest.mark.parametrize("which", ["ideal", "robot"])
-def test_check_env_passes(which, ideal_suite, robot_suite):
-    # in a fresh interpreter with MUJOCO_GL=egl, so that check_env's render check can make a frame
-    task, suite = ("disturbed", ideal_suite) if which == "ideal" else ("robot_short", robot_suite)
+def test_check_env_passes(ideal_suite, robot_suite):
+    # in a fresh interpreter with MUJOCO_GL=egl, so that check_env's render check can make a frame;
+    # one interpreter checks both envs, the ideal plant's and the robot's
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    out = subprocess.run([sys.executable, "-c", CHECK, task, suite], capture_output=True, text=True, timeout=300, env=env)
+    args = ["ideal", "disturbed", str(ideal_suite), "robot", "robot_short", str(robot_suite)]
+    out = subprocess.run([sys.executable, "-c", CHECK, *args], capture_output=True, text=True, timeout=300, env=env)
     assert out.returncode == 0, out.stderr[-2000:]
-    lines = out.stdout.splitlines()
-    assert any(x.startswith("CHECKED") for x in lines)
-    # the only warning allowed: Gymnasium's advice of a [-1, 1] action box (ours is in m/s, rad/s)
-    warned = [x for x in lines if x.startswith("WARNING")]
-    assert all("symmetric and normalized" in x for x in warned), warned
+    for which in ("ideal", "robot"):
+        lines = [x.split(" ", 1)[1] for x in out.stdout.splitlines() if x.startswith(which + " ")]
+        assert any(x.startswith("CHECKED") for x in lines), which
+        # the only warning allowed: Gymnasium's advice of a [-1, 1] action box (ours is in m/s, rad/s)
+        warned = [x for x in lines if x.startswith("WARNING")]
+        assert all("symmetric and normalized" in x for x in warned), (which, warned)
 
 
 def test_reward_and_info_are_the_documented_terms(ideal_suite):
@@ -383,28 +385,31 @@ try:
     mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 8, 8).close()
 except Exception as err:
     print("NOGL", err); sys.exit(0)
-env = gymnasium.make("ftctrl/Stabilize-v0", task=sys.argv[1], suite=sys.argv[2], render_mode="rgb_array", width=160, height=120)
-env.reset(seed=1)
-a = env.render()
-for _ in range(300):
-    env.step(np.array([0.4, 1.5]))
-b = env.render()
-print(a.shape, a.dtype, float(a.std()), float(np.abs(a.astype(int) - b).mean()))
+for which, task, suite in zip(sys.argv[1::3], sys.argv[2::3], sys.argv[3::3]):
+    env = gymnasium.make("ftctrl/Stabilize-v0", task=task, suite=suite, render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=1)
+    a = env.render()
+    for _ in range(300):
+        env.step(np.array([0.4, 1.5]))
+    b = env.render()
+    print(which, a.shape, a.dtype, float(a.std()), float(np.abs(a.astype(int) - b).mean()))
 """
 
 
-@pytest.mark.parametrize("which", ["ideal", "robot"])
-def test_rgb_array_frames_through_the_mujoco_renderer(which, ideal_suite, robot_suite):
-    task, suite = ("easy", ideal_suite) if which == "ideal" else ("robot_short", robot_suite)
+def test_rgb_array_frames_through_the_mujoco_renderer(ideal_suite, robot_suite):
+    # one fresh interpreter renders both envs, the ideal plant's and the robot's
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    out = subprocess.run([sys.executable, "-c", RENDER, task, suite], capture_output=True, text=True, timeout=180, env=env)
+    args = ["ideal", "easy", str(ideal_suite), "robot", "robot_short", str(robot_suite)]
+    out = subprocess.run([sys.executable, "-c", RENDER, *args], capture_output=True, text=True, timeout=180, env=env)
     assert out.returncode == 0, out.stderr
     if out.stdout.startswith("NOGL"):
         pytest.skip(f"no GL backend here: {out.stdout.strip()}")
-    parts = out.stdout.split()
-    assert " ".join(parts[:3]) == "(120, 160, 3)" and parts[3] == "uint8"
-    assert float(parts[4]) > 1.0  # not a blank frame
-    assert float(parts[5]) > 0.0  # the robot moved between the two frames
+    lines = {x.split(" ", 1)[0]: x.split()[1:] for x in out.stdout.splitlines()}
+    for which in ("ideal", "robot"):
+        parts = lines[which]
+        assert " ".join(parts[:3]) == "(120, 160, 3)" and parts[3] == "uint8", which
+        assert float(parts[4]) > 1.0, which  # not a blank frame
+        assert float(parts[5]) > 0.0, which  # the robot moved between the two frames
 
 
 def test_rerun_record_saves_each_episode_and_never_replaces_a_file(ideal_suite, tmp_path):
