@@ -48,6 +48,7 @@ from .accumulators import (  # noqa: F401
 from .base import (  # noqa: F401
     Accumulator,
     Context,
+    Pose,
     _last_true,
     integral_errors,
     reaching_time,
@@ -108,9 +109,9 @@ class BatchMetrics:
     def _pose(self, block):
         c = self.col
         if not self.pose_from_state:  # the true pose, where the plant logs it (noise, odometry)
-            return block[:, c["x"]], block[:, c["y"]], wrap(block[:, c["theta"]])
+            return Pose((block[:, c["x"]], block[:, c["y"]], wrap(block[:, c["theta"]])))
         s0, s1, s2 = (block[:, c[n]] for n in self.state_names)
-        return s0, s1, (np.arctan(s2) if self.chained else wrap(s2))
+        return Pose((s0, s1, (np.arctan(s2) if self.chained else wrap(s2))))
 
     def update(self, k0: int, block: np.ndarray, alive: np.ndarray) -> None:
         """Rows k0 .. k0 + len(block) - 1; ``alive`` (rows, batch) marks rows that exist."""

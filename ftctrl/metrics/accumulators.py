@@ -5,8 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..mathops import wrap
-from .base import Accumulator, _add_chunks, _add_sum, _chunk_sums, _last_true, _steps
+from .base import Accumulator, _add_chunks, _add_sum, _chunk_sums, _last_outside, _last_true, _steps
 from .fixed_time import fixed_time_metrics
+
+
+def _abs_pose(pose) -> tuple:
+    """``|x|, |y|, |theta|`` of a block's pose, computed once per block where the pose carries them
+    (:class:`ftctrl.metrics.Pose`), else here."""
+    a = getattr(pose, "abs", None)
+    return a if a is not None else tuple(np.abs(v) for v in pose)
 
 
 class Settling(Accumulator):
@@ -22,9 +29,9 @@ class Settling(Accumulator):
         tol = self.ctx.tolerance
         # the overall error is out of tolerance exactly when one state is, so its last
         # out-of-tolerance row is the latest of the three (taken in result())
-        for key, v in zip(("x", "y", "theta"), pose):
-            out = ~(np.abs(v) <= tol)
-            self.last_out[key] = np.maximum(self.last_out[key], _last_true(out if full else alive & out, k0))
+        for key, a in zip(("x", "y", "theta"), _abs_pose(pose)):
+            last = _last_outside(a, tol, k0) if full else _last_true(alive & ~(a <= tol), k0)
+            self.last_out[key] = np.maximum(self.last_out[key], last)
 
     def result(self, b, final, failed, n_rows, m):
         tol, dt = self.ctx.tolerance, self.ctx.dt
@@ -57,11 +64,37 @@ class SigmaReaching(Accumulator):
 
     def update(self, k0, block, alive, full, pose):
         s = block[:, self.c["sigma"]]
+        if full:
+            self._update_full(k0, s)
+            return
+        self._update(k0, s, alive)
+
+    def _update_full(self, k0, s):
+        """Every member alive: those with sigma finite on every row (one ``max``) need no mask of
+        the defined rows, those with it NaN on every row (one ``fmax``) nothing at all."""
+        n, B = s.shape
+        a = np.abs(s)
+        mx = a.max(axis=0)
+        defined = np.isfinite(mx)  # finite on every row of the block
+        if defined.any():
+            self.last_def[defined] = k0 + n - 1
+            last = _last_outside(a[:, defined], self.ctx.sigma_tolerance, k0) if not defined.all() else \
+                _last_outside(a, self.ctx.sigma_tolerance, k0)
+            self.last_out[defined] = np.maximum(self.last_out[defined], last)
+        rest = np.flatnonzero(~defined)
+        if rest.size:
+            part = a if rest.size == B else a[:, rest]
+            rest = rest[~np.isnan(np.fmax.reduce(part, axis=0))]  # not NaN on every row
+            if rest.size:
+                self._update(k0, s[:, rest], None, rest)
+
+    def _update(self, k0, s, alive, members=slice(None)):
         fin = np.isfinite(s)
-        self.last_def = np.maximum(self.last_def, _last_true(fin if full else alive & fin, k0))
-        idx = (k0 + np.arange(block.shape[0]))[:, None]
-        outside = ~(np.abs(s) <= self.ctx.sigma_tolerance) & (idx <= self.last_def[None, :])
-        self.last_out = np.maximum(self.last_out, _last_true(outside if full else alive & outside, k0))
+        last_def = np.maximum(self.last_def[members], _last_true(fin if alive is None else alive & fin, k0))
+        self.last_def[members] = last_def
+        idx = (k0 + np.arange(s.shape[0]))[:, None]
+        outside = ~(np.abs(s) <= self.ctx.sigma_tolerance) & (idx <= last_def[None, :])
+        self.last_out[members] = np.maximum(self.last_out[members], _last_true(outside if alive is None else alive & outside, k0))
 
     def result(self, b, final, failed, n_rows, m):
         ld, lo = int(self.last_def[b]), int(self.last_out[b])
@@ -79,12 +112,16 @@ class IntegralErrors(Accumulator):
 
     def update(self, k0, block, alive, full, pose):
         px, py, th = pose
-        t = block[:, self.c["t"]]
-        a = np.abs(px) + np.abs(py) + np.abs(th)
+        ax, ay, ath = _abs_pose(pose)
+        a = ax + ay
+        a += ath  # |x| + |y| + |theta|
         sm, m = self.sums, (None if full else alive)  # per member, in chunks (base._chunk_sums): one arithmetic
         sm["a"] = _add_sum(sm["a"], a, k0, m)
-        sm["a2"] = _add_sum(sm["a2"], px * px + py * py + th * th, k0, m)
-        sm["ta"] = _add_sum(sm["ta"], t * a, k0, m)
+        sq, tmp = px * px, py * py
+        sq += tmp
+        sq += np.multiply(th, th, out=tmp)  # x^2 + y^2 + theta^2
+        sm["a2"] = _add_sum(sm["a2"], sq, k0, m)
+        sm["ta"] = _add_sum(sm["ta"], np.multiply(block[:, self.c["t"]], a, out=a), k0, m)
 
     def result(self, b, final, failed, n_rows, m):
         dt, sm = self.ctx.dt, self.sums
@@ -120,7 +157,7 @@ class InputEffort(Accumulator):
                 self.peak[i] = np.maximum(self.peak[i], np.maximum(u.max(axis=0), -u.min(axis=0)))
             else:
                 self.peak[i] = np.maximum(self.peak[i], np.where(alive, np.abs(u), 0.0).max(axis=0))
-            d, kd, md = _steps(u, None if self.prev is None else self.prev[i], k0, alive, self.prev_alive)
+            d, kd, md = _steps(u, None if self.prev is None else self.prev[i], k0, alive, self.prev_alive, full)
             self.tv[i] = _add_sum(self.tv[i], d, kd, md)  # the steps from the row before the block on
         self.prev = [u[-1].copy() for u in us]
         self.prev_alive = alive[-1].copy()
@@ -334,15 +371,20 @@ class BodyInputs(Accumulator):
         c = self.c
         if self.logged:
             return block[:, c["v_cmd"]], block[:, c["omega_cmd"]]
-        q = 1.0 + block[:, c["z2"]] ** 2  # sec^2(theta) at the fed heading, (8)
-        return block[:, c["u0"]] * np.sqrt(q), block[:, c["u1"]] / q
+        q = block[:, c["z2"]] ** 2
+        q += 1.0  # 1 + z2^2 = sec^2(theta) at the fed heading, (8)
+        v = np.sqrt(q)
+        v *= block[:, c["u0"]]
+        return v, np.divide(block[:, c["u1"]], q, out=q)
 
     def update(self, k0, block, alive, full, pose):
         v, w = self._speeds(block)
         m = None if full else alive  # per member, in chunks (base._chunk_sums); v and w apart, added chunk by chunk
-        self.energy = _add_chunks(self.energy, _chunk_sums(v * v, k0, m) + _chunk_sums(w * w, k0, m))
-        dv, kd, md = _steps(v, self.prev[0], k0, alive, self.prev_alive)
-        dw, _, _ = _steps(w, self.prev[1], k0, alive, self.prev_alive)
+        sq = v * v
+        ev = _chunk_sums(sq, k0, m)
+        self.energy = _add_chunks(self.energy, ev + _chunk_sums(np.multiply(w, w, out=sq), k0, m))
+        dv, kd, md = _steps(v, self.prev[0], k0, alive, self.prev_alive, full)
+        dw, _, _ = _steps(w, self.prev[1], k0, alive, self.prev_alive, full)
         self.tv = _add_chunks(self.tv, _chunk_sums(dv, kd, md) + _chunk_sums(dw, kd, md))
         self.prev = (v[-1].copy(), w[-1].copy())
         self.prev_alive = alive[-1].copy()
@@ -371,7 +413,8 @@ class FinalWindow(Accumulator):
         if k0 + n <= self.k_from:
             return
         r0 = max(0, self.k_from - k0)
-        e = np.maximum(np.maximum(np.abs(pose[0][r0:]), np.abs(pose[1][r0:])), np.abs(pose[2][r0:]))
+        ax, ay, ath = _abs_pose(pose)
+        e = np.maximum(np.maximum(ax[r0:], ay[r0:]), ath[r0:])
         if not full:
             e = np.where(alive[r0:], e, 0.0)
         self.peak = np.maximum(self.peak, np.where(np.isfinite(e), e, np.inf).max(axis=0))

@@ -3,6 +3,7 @@ class (:class:`Accumulator`) with its :class:`Context`."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -62,46 +63,95 @@ def _last_true(mask: np.ndarray, k0: int) -> np.ndarray:
     return np.where(mask.any(axis=0), k0 + n - 1 - rev, -1)
 
 
+def _last_outside(a: np.ndarray, tol: float, k0: int) -> np.ndarray:
+    """``_last_true(~(a <= tol), k0)`` for ``a`` (rows, batch) of absolute values (NaN counts as
+    outside), without a pass over the mask for members inside on every row (one ``max`` tells)
+    or outside on the last (their last row is the answer)."""
+    n, B = a.shape
+    last = np.full(B, -1, dtype=np.int64)
+    if n == 0:
+        return last
+    hit = ~(a.max(axis=0) <= tol)  # NaN propagates: outside
+    if not hit.any():
+        return last
+    at_end = hit & ~(a[-1] <= tol)
+    last[at_end] = k0 + n - 1
+    rest = np.flatnonzero(hit & ~at_end)
+    if rest.size:
+        last[rest] = _last_true(~(a[:, rest] <= tol), k0)
+    return last
+
+
 SUM_ROWS = 100  # the rows of one chunk of a member's sums (ftctrl.loop.BLOCK_ROWS, the batch loop's block)
+
+
+def _pairwise(x: np.ndarray) -> np.ndarray:
+    """The sum over axis -2 of ``x`` (..., n, batch), ``n <= 128``, in the order of numpy's
+    pairwise sum along a contiguous axis (what ``np.sum`` of one member's chunk adds): fewer than 8
+    rows one after another; else 8 running sums ``r_j`` of the rows j, j + 8, ... up to the last
+    multiple of 8, then ``((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))``, then the remaining
+    rows one by one; all from the reduction's start 0.0. Written on whole rows of the batch (every
+    member at once, in the rows' own layout: no transposed copy); tests/test_chunk_sums.py holds it
+    to ``np.sum``."""
+    n = x.shape[-2]
+    if n < 8:
+        res = x[..., 0, :] + 0.0
+        for i in range(1, n):
+            res += x[..., i, :]
+        return res
+    top = n - n % 8
+    r = x[..., 0:8, :] + x[..., 8:16, :] if top > 8 else x[..., 0:8, :].copy()
+    for i in range(16, top, 8):
+        r += x[..., i:i + 8, :]
+    r = r[..., 0::2, :] + r[..., 1::2, :]  # r0 + r1, r2 + r3, r4 + r5, r6 + r7
+    r = r[..., 0::2, :] + r[..., 1::2, :]
+    res = r[..., 0, :] + r[..., 1, :]
+    for i in range(top, n):
+        res += x[..., i, :]
+    res += 0.0  # the start of the reduction (-0.0 + 0.0 is 0.0, as in np.sum)
+    return res
 
 
 def _chunk_sums(v: np.ndarray, k0: int, alive: np.ndarray | None = None) -> np.ndarray:
     """Per member, the sum of each chunk of rows of ``v`` (rows, batch), row ``i`` being row
     ``k0 + i`` of the run; chunks of :data:`SUM_ROWS` rows aligned at row 0 of the run (the first
-    and last may be partial). Returns (batch, chunks).
+    and last may be partial). Returns (chunks, batch).
 
-    One arithmetic for every path: each chunk is a contiguous row of that member's values alone,
-    summed by numpy's pairwise sum, so a member's chunk sums depend on nothing but its own
-    values: not on the batch size, nor on how its run is split into blocks (at multiples of
-    SUM_ROWS), nor on its batch-mates. With ``alive`` (rows, batch), over each member's alive
-    rows only (0.0 for a chunk without any): a member that fails sums the rows it ran, as its
-    run alone does."""
-    vt = np.ascontiguousarray(v.T)
-    B, n = vt.shape
+    One arithmetic for every path: each chunk is that member's values alone, summed as numpy's
+    pairwise sum of a contiguous row (:func:`_pairwise`), so a member's chunk sums depend on
+    nothing but its own values: not on the batch size, nor on how its run is split into blocks (at
+    multiples of SUM_ROWS), nor on its batch-mates. With ``alive`` (rows, batch), over each
+    member's alive rows only (0.0 for a chunk without any): a member that fails sums the rows it
+    ran, as its run alone does."""
+    n, B = v.shape
     first = min(n, -k0 % SUM_ROWS)  # rows before the first chunk boundary
     m = (n - first) // SUM_ROWS
-    edges = [0, *([first] if first else []), *range(first + SUM_ROWS, first + m * SUM_ROWS + 1, SUM_ROWS)]
-    edges += [n] if edges[-1] < n else []
-    out = np.empty((B, len(edges) - 1))
+    end = first + m * SUM_ROWS
+    parts = []
+    if first:
+        parts.append(_pairwise(v[:first])[None])
     if m:
-        out[:, bool(first):bool(first) + m] = vt[:, first:first + m * SUM_ROWS].reshape(B, m, SUM_ROWS).sum(axis=2)
-    for c, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-        if hi - lo != SUM_ROWS:  # a partial chunk
-            out[:, c] = vt[:, lo:hi].sum(axis=1)
+        parts.append(_pairwise(v[first:end].reshape(m, SUM_ROWS, B)))
+    if end < n:
+        parts.append(_pairwise(v[end:])[None])
+    out = parts[0] if len(parts) == 1 else (np.concatenate(parts) if parts else np.empty((0, B)))
     if alive is not None:
-        at = alive.T
-        for j in np.flatnonzero(~at.all(axis=1)):  # a member that is not alive on every row
-            for c, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-                out[j, c] = vt[j, lo:hi][at[j, lo:hi]].sum()
+        members = np.flatnonzero(~alive.all(axis=0))  # members not alive on every row
+        if members.size:
+            edges = [0, *([first] if first else []), *range(first + SUM_ROWS, end + 1, SUM_ROWS)]
+            edges += [n] if edges[-1] < n else []
+            for j in members:
+                for c, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+                    out[c, j] = v[lo:hi, j][alive[lo:hi, j]].sum()
     return out
 
 
 def _add_chunks(total: np.ndarray, chunks: np.ndarray) -> np.ndarray:
-    """``total`` (batch,) plus each member's chunk sums (batch, chunks), added one chunk at a time
+    """``total`` (batch,) plus each member's chunk sums (chunks, batch), added one chunk at a time
     in order (the same additions whether the chunks come in one block or in many)."""
-    if chunks.shape[1] == 1:
-        return total + chunks[:, 0]
-    return np.cumsum(np.concatenate([total[:, None], chunks], axis=1), axis=1)[:, -1]  # (sequential: accumulate)
+    if chunks.shape[0] == 1:
+        return total + chunks[0]
+    return np.cumsum(np.concatenate([total[None], chunks]), axis=0)[-1]  # (sequential: accumulate)
 
 
 def _add_sum(total: np.ndarray, v: np.ndarray, k0: int, alive: np.ndarray | None = None) -> np.ndarray:
@@ -109,16 +159,36 @@ def _add_sum(total: np.ndarray, v: np.ndarray, k0: int, alive: np.ndarray | None
     return _add_chunks(total, _chunk_sums(v, k0, alive))
 
 
-def _steps(u: np.ndarray, prev, k0: int, alive: np.ndarray, prev_alive):
+def _steps(u: np.ndarray, prev, k0: int, alive: np.ndarray, prev_alive, full: bool = False):
     """``|u[k] - u[k-1]|`` for the block's rows k (rows k0 ..), the first against ``prev`` (the row
     before the block; none for the run's first block): ``(steps, k0 of the steps, their mask)``,
-    the mask (both rows alive) None where all are."""
-    if prev is not None:
-        u, alive, k = np.concatenate([prev[None], u]), np.concatenate([prev_alive[None], alive]), k0
+    the mask (both rows alive) None where all are (``full``: every member alive on every row of
+    the block)."""
+    if prev is None:
+        both = None if full else alive[1:] & alive[:-1]
+        d, k = np.abs(np.diff(u, axis=0)), k0 + 1
     else:
-        k = k0 + 1
-    both = alive[1:] & alive[:-1]
-    return np.abs(np.diff(u, axis=0)), k, (None if both.all() else both)
+        d = np.empty(u.shape)
+        np.subtract(u[1:], u[:-1], out=d[1:])
+        np.subtract(u[0], prev, out=d[0])
+        np.abs(d, out=d)
+        k = k0
+        if full and prev_alive.all():
+            both = None
+        else:
+            both = np.empty(alive.shape, dtype=bool)
+            np.logical_and(alive[1:], alive[:-1], out=both[1:])
+            np.logical_and(alive[0], prev_alive, out=both[0])
+    return d, k, (None if both is None or both.all() else both)
+
+
+class Pose(tuple):
+    """The true ``(x, y, theta)`` of a block, each (rows, batch), that computes ``abs`` (their
+    absolute values, shared by the accumulators) once, on first use."""
+
+    @functools.cached_property
+    def abs(self) -> tuple:
+        return tuple(np.abs(v) for v in self)
 
 
 @dataclass(frozen=True)
