@@ -216,6 +216,33 @@ def _emit(observer, rows, start, stop, names, plant, blocks, emitted_cols) -> in
 
 
 
+class _Constants:
+    """A law's constant input (a float, e.g. A0 before T1) as an array for every member: one
+    read-only array while the law returns the same object (the gain itself), else a new one."""
+
+    def __init__(self, batch: int):
+        self.batch = batch
+        self.keys: list = [None, None]
+        self.arrays: list = [None, None]
+
+    def __call__(self, i: int, u):
+        if isinstance(u, np.ndarray):
+            return u
+        if u is not self.keys[i]:
+            a = np.full(self.batch, u)
+            a.flags.writeable = False
+            self.keys[i], self.arrays[i] = u, a
+        return self.arrays[i]
+
+
+def _record_failures(plant, failed_now, failures, rows_of, k, dt) -> None:
+    """The members that failed in step ``k``: their failure (reason, time, state) and rows."""
+    for i in np.flatnonzero(failed_now):
+        reason, state = plant.failure_state(i)
+        failures[i] = Failure(reason, (k + 1) * dt, state)
+        rows_of[i] = k + 1
+
+
 def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, flush, stop=None):
     """The batched sampled-data loop. Rows are written into a (block_rows, ncol, batch) buffer
     that ``flush(k0, rows, alive)`` receives whenever it fills (and at the end); ``alive``
@@ -236,7 +263,9 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     k_after = 6 + n_sig + n_mem + len(extra)
     ncol = k_after + len(after)
     block_rows = max(1, min(block_rows, n_steps))
-    buf = np.empty((block_rows, ncol, B))
+    # the rows (block_rows, ncol, batch), a view of column-major storage: a block's column (what a metric
+    # reads) is one contiguous (rows, batch) array, on which numpy's arithmetic is ~3x faster than on a strided one
+    buf = np.empty((ncol, block_rows, B)).transpose(1, 0, 2)
     alive_buf = np.empty((block_rows, B), dtype=bool)
     alive = np.ones(B, dtype=bool)
     rows_of = np.full(B, n_steps, dtype=np.int64)
@@ -246,14 +275,14 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     k = -1
     tick = progress.ticker()  # an active progress display: told each block's simulated time
     none_left = B == 0
+    as_array = _Constants(B)
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
             if stop is not None and stop.is_set():  # another thread was interrupted (run_batch_metrics)
                 raise BatchStopped(f"stopped at step {k} of {n_steps}")
             u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
-            # a constant input (e.g. A0 before T1) for every member
-            u0, u1 = (u if isinstance(u, np.ndarray) else np.full(B, u) for u in (u0, u1))
+            u0, u1 = as_array(0, u0), as_array(1, u1)  # a constant input (e.g. A0 before T1) for every member
             j = k - k0
             row = buf[j]
             alive_buf[j] = alive
@@ -274,10 +303,7 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
             if feed is not None:
                 z = feed(z)
             if failed_now.any():
-                for i in np.flatnonzero(failed_now):
-                    reason, state = plant.failure_state(i)
-                    failures[i] = Failure(reason, (k + 1) * dt, state)
-                    rows_of[i] = k + 1
+                _record_failures(plant, failed_now, failures, rows_of, k, dt)
                 alive &= ~failed_now
                 # the plant parks a failed member at the origin; restart its memory too, so it
                 # stays finite and ignored without masking every later step

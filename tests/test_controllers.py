@@ -186,3 +186,26 @@ def test_non_paper_presets_differ_only_where_documented():
             gains = cls.preset_gains(preset, envelope={"wheel_radius": 0.08, "track": 0.44, "wheel_speed_limit": 20.0})
             diff = {k for k, v in dataclasses.asdict(gains).items() if paper[k] != v}
             assert diff == expected.get((name, preset), set()), (name, preset, diff)
+
+
+@pytest.mark.parametrize("A0", [1.0, -1.0, 0.7, 1.3])
+@pytest.mark.parametrize("ops", [SCALAR, ARRAY], ids=["scalar", "array"])
+def test_anftsmc_adaptive_law_reuses_the_sliding_power_bit_for_bit(A0, ops):
+    # (33) takes |Z2|^beta1 from sliding_u1's |A0 Z2|^beta1 where |A0| = 1: the same bits as its own
+    # power (and as sigma with Ops.sig); the laws as written before the reuse, on both backends
+    from ftctrl.controllers.anftsmc import ANFTSMCGains
+
+    c = controllers.get("anftsmc")(ANFTSMCGains(A0=A0))
+    g = c.gains
+    rng = np.random.default_rng(int(abs(A0) * 10) + 7)
+    z = rng.normal(scale=3.0, size=(200, 3)) * 10.0 ** rng.integers(-6, 2, size=(200, 3))
+    z[0], z[1, 2] = 0.0, -0.0
+    mem = np.abs(rng.normal(size=(200, 3)))
+    cols = [tuple(z.T), tuple(mem.T)] if ops is ARRAY else None
+    rows = [(tuple(z[i]), tuple(mem[i])) for i in range(200)] if ops is SCALAR else [cols]
+    for zi, mi in rows:
+        u0, u1, m, (sigma,) = c.law(1.0, *zi, mi, DT, ops)
+        az2 = abs(zi[2])
+        ref_sigma = zi[1] + g.b * ops.sig(zi[1], g.beta2) + g.a * ops.sig(g.A0 * zi[2], g.beta1)
+        ref_m2 = mi[2] + DT * g.mu2 * abs(ref_sigma) * ops.power(az2, g.beta1) * (abs(g.A0) ** g.beta1)
+        assert np.array_equal(sigma, ref_sigma) and np.array_equal(m[2], ref_m2)

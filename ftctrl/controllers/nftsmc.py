@@ -88,12 +88,15 @@ SWITCHING_TUNABLE = (
 def sliding_u1(g: SwitchingGains, z1, z2, d0, d1, d2, ops: Ops):
     """U1 of (21)/(30) for t <= T1 with disturbance-bound coefficients (d0, d1, d2).
 
-    Returns ``(u1, sigma, |Z1|, |Z2|)``.
+    Returns ``(u1, sigma, |Z1|, |Z2|, |A0 Z2|^beta1)`` (the last, the power in sig(A0 Z2)^beta1, is
+    ``|Z2|^beta1`` bit for bit when ``|A0| = 1``: the adaptive law (33) reuses it).
     """
     az1 = abs(z1)
     az2 = abs(z2)
-    # (17) with dZ1/dt = A0 Z2 during t <= T1
-    sigma = z1 + g.b * ops.sig(z1, g.beta2) + g.a * ops.sig(g.A0 * z2, g.beta1)
+    # (17) with dZ1/dt = A0 Z2 during t <= T1; sig(x)^p = |x|^p sign(x) (Ops.sig, written out to keep the power)
+    a0z2 = g.A0 * z2
+    p_b1 = ops.power(abs(a0z2), g.beta1)
+    sigma = z1 + g.b * ops.sig(z1, g.beta2) + g.a * (p_b1 * ops.sign(a0z2))
     # (19): equivalent control, for a general A0 (module docstring): the printed law times |A0|^(1 - beta1)
     u_eq = -(1.0 / (g.beta1 * g.a)) * ops.power(az2, 2.0 - g.beta1)
     u_eq = u_eq * (1.0 + g.beta2 * g.b * ops.power(az1, g.beta2 - 1.0)) * ops.sign(z2)
@@ -101,7 +104,7 @@ def sliding_u1(g: SwitchingGains, z1, z2, d0, d1, d2, ops: Ops):
     # (20): switching control with K1 = delta1 + h2, delta1 from (16); times sign(A0), through which U1 acts on sigma
     u_sw = -g.h1 * sigma - (d0 + d1 * az1 + d2 * az2 + g.h2) * ops.switch(sigma, g.boundary_layer)
     u_sw = u_sw * (1.0 if g.A0 > 0.0 else -1.0)
-    return u_sw + u_eq, sigma, az1, az2
+    return u_sw + u_eq, sigma, az1, az2, p_b1
 
 
 def adaptation_weight(g: SwitchingGains) -> float:
@@ -154,7 +157,7 @@ class NFTSMC(SwitchingController):
     def law(self, t, z0, z1, z2, memory, dt, ops):
         g = self.gains
         if t <= g.T1:
-            u1, sigma, _, _ = sliding_u1(g, z1, z2, g.d0, g.d1, g.d2, ops)  # (21)
+            u1, sigma = sliding_u1(g, z1, z2, g.d0, g.d1, g.d2, ops)[:2]  # (21)
             return g.A0, u1, memory, (sigma,)
         u0 = fixed_time_u0(g, z0, ops)  # (40)
         u1 = -g.K2 * ops.switch(z2, g.boundary_layer)  # (41), t > T1

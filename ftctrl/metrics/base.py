@@ -100,9 +100,8 @@ def _pairwise(x: np.ndarray) -> np.ndarray:
             res += x[..., i, :]
         return res
     top = n - n % 8
-    r = x[..., 0:8, :] + x[..., 8:16, :] if top > 8 else x[..., 0:8, :].copy()
-    for i in range(16, top, 8):
-        r += x[..., i:i + 8, :]
+    # the running sums: numpy's add.reduce over a leading axis adds its rows in order, as r_j += x[i + j]
+    r = x[..., :top, :].reshape(*x.shape[:-2], top // 8, 8, x.shape[-1]).sum(axis=-3)
     r = r[..., 0::2, :] + r[..., 1::2, :]  # r0 + r1, r2 + r3, r4 + r5, r6 + r7
     r = r[..., 0::2, :] + r[..., 1::2, :]
     res = r[..., 0, :] + r[..., 1, :]
