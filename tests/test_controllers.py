@@ -188,24 +188,40 @@ def test_non_paper_presets_differ_only_where_documented():
             assert diff == expected.get((name, preset), set()), (name, preset, diff)
 
 
-@pytest.mark.parametrize("A0", [1.0, -1.0, 0.7, 1.3])
-@pytest.mark.parametrize("ops", [SCALAR, ARRAY], ids=["scalar", "array"])
-def test_anftsmc_adaptive_law_reuses_the_sliding_power_bit_for_bit(A0, ops):
-    # (33) takes |Z2|^beta1 from sliding_u1's |A0 Z2|^beta1 where |A0| = 1: the same bits as its own
-    # power (and as sigma with Ops.sig); the laws as written before the reuse, on both backends
-    from ftctrl.controllers.anftsmc import ANFTSMCGains
+def _sliding_phase_as_printed(g, z0, z1, z2, mem, dt, ops):
+    """ANFTSMC for t <= T1 as the law read before its shared powers and skipped factors of 1.0:
+    (17), (19)-(20) with Ops.sig and every factor, (31)-(33) each with its own power."""
+    d0h, d1h, d2h = mem
+    az1, az2 = abs(z1), abs(z2)
+    sigma = z1 + g.b * ops.sig(z1, g.beta2) + g.a * ops.sig(g.A0 * z2, g.beta1)
+    u_eq = -(1.0 / (g.beta1 * g.a)) * ops.power(az2, 2.0 - g.beta1)
+    u_eq = u_eq * (1.0 + g.beta2 * g.b * ops.power(az1, g.beta2 - 1.0)) * ops.sign(z2)
+    u_eq = u_eq * abs(g.A0) ** (1.0 - g.beta1)
+    u_sw = -g.h1 * sigma - (d0h + d1h * az1 + d2h * az2 + g.h2) * ops.switch(sigma, g.boundary_layer)
+    u_sw = u_sw * (1.0 if g.A0 > 0.0 else -1.0)
+    kA = abs(g.A0) ** g.beta1
+    w = abs(sigma) * ops.power(az2, g.beta1 - 1.0) * kA
+    mem = (d0h + dt * g.mu0 * w, d1h + dt * g.mu1 * w * az1, d2h + dt * g.mu2 * abs(sigma) * ops.power(az2, g.beta1) * kA)
+    return g.A0, u_sw + u_eq, mem, sigma
 
-    c = controllers.get("anftsmc")(ANFTSMCGains(A0=A0))
+
+@pytest.mark.parametrize("preset", ["paper", "boundary_layer"])
+@pytest.mark.parametrize("A0", [1.0, -1.0, 0.7, 1.3, -0.4])
+@pytest.mark.parametrize("ops", [SCALAR, ARRAY], ids=["scalar", "array"])
+def test_anftsmc_sliding_phase_is_the_printed_law_bit_for_bit(preset, A0, ops):
+    # the law shares |A0 Z2|^beta1 with (33) where |A0| = 1, |Z1| and |sigma| between its terms, and
+    # skips its factors of exactly 1.0 (|A0|^(1 - beta1), sign(A0), |A0|^beta1 for |A0| = 1): the same bits
+    import dataclasses
+
+    c = controllers.get("anftsmc")(dataclasses.replace(controllers.get("anftsmc").presets[preset], A0=A0))
     g = c.gains
     rng = np.random.default_rng(int(abs(A0) * 10) + 7)
     z = rng.normal(scale=3.0, size=(200, 3)) * 10.0 ** rng.integers(-6, 2, size=(200, 3))
-    z[0], z[1, 2] = 0.0, -0.0
+    z[0], z[1, 1:] = 0.0, -0.0
     mem = np.abs(rng.normal(size=(200, 3)))
-    cols = [tuple(z.T), tuple(mem.T)] if ops is ARRAY else None
-    rows = [(tuple(z[i]), tuple(mem[i])) for i in range(200)] if ops is SCALAR else [cols]
-    for zi, mi in rows:
-        u0, u1, m, (sigma,) = c.law(1.0, *zi, mi, DT, ops)
-        az2 = abs(zi[2])
-        ref_sigma = zi[1] + g.b * ops.sig(zi[1], g.beta2) + g.a * ops.sig(g.A0 * zi[2], g.beta1)
-        ref_m2 = mi[2] + DT * g.mu2 * abs(ref_sigma) * ops.power(az2, g.beta1) * (abs(g.A0) ** g.beta1)
-        assert np.array_equal(sigma, ref_sigma) and np.array_equal(m[2], ref_m2)
+    cases = [(tuple(z.T), tuple(mem.T))] if ops is ARRAY else [(tuple(z[i]), tuple(mem[i])) for i in range(200)]
+    for zi, mi in cases:
+        got = c.law(1.0, *zi, mi, DT, ops)
+        ref = _sliding_phase_as_printed(g, *zi, mi, DT, ops)
+        assert got[0] == ref[0] and np.array_equal(got[1], ref[1]) and np.array_equal(got[3][0], ref[3])
+        assert all(np.array_equal(a, b) for a, b in zip(got[2], ref[2]))

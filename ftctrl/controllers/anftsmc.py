@@ -97,13 +97,16 @@ class ANFTSMC(SwitchingController):
         if t <= g.T1:
             u1, sigma, az1, az2, p_b1 = sliding_u1(g, z1, z2, d0h, d1h, d2h, ops)  # (30)
             kA = adaptation_weight(g)  # |A0|^beta1 (1.0 for the printed A0 = 1; nftsmc's docstring)
-            w = abs(sigma) * ops.power(az2, g.beta1 - 1.0) * kA
+            asig = abs(sigma)
+            w = asig * ops.power(az2, g.beta1 - 1.0)
             # |Z2|^beta1: sliding_u1's |A0 Z2|^beta1 where |A0| = 1 (A0 Z2 = +-Z2 exactly), else its own power
-            az2_b1 = p_b1 if abs(g.A0) == 1.0 else ops.power(az2, g.beta1)
+            r2 = dt * g.mu2 * asig * (p_b1 if abs(g.A0) == 1.0 else ops.power(az2, g.beta1))
+            if kA != 1.0:  # (times exactly 1.0 for |A0| = 1: the products would be themselves)
+                w, r2 = w * kA, r2 * kA
             memory = (
                 d0h + dt * g.mu0 * w,  # (31)
                 d1h + dt * g.mu1 * w * az1,  # (32)
-                d2h + dt * g.mu2 * abs(sigma) * az2_b1 * kA,  # (33)
+                d2h + r2,  # (33)
             )
             return g.A0, u1, memory, (sigma,)
         u0 = fixed_time_u0(g, z0, ops)  # (40)

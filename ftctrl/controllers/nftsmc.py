@@ -96,14 +96,16 @@ def sliding_u1(g: SwitchingGains, z1, z2, d0, d1, d2, ops: Ops):
     # (17) with dZ1/dt = A0 Z2 during t <= T1; sig(x)^p = |x|^p sign(x) (Ops.sig, written out to keep the power)
     a0z2 = g.A0 * z2
     p_b1 = ops.power(abs(a0z2), g.beta1)
-    sigma = z1 + g.b * ops.sig(z1, g.beta2) + g.a * (p_b1 * ops.sign(a0z2))
+    sigma = z1 + g.b * (ops.power(az1, g.beta2) * ops.sign(z1)) + g.a * (p_b1 * ops.sign(a0z2))
     # (19): equivalent control, for a general A0 (module docstring): the printed law times |A0|^(1 - beta1)
     u_eq = -(1.0 / (g.beta1 * g.a)) * ops.power(az2, 2.0 - g.beta1)
     u_eq = u_eq * (1.0 + g.beta2 * g.b * ops.power(az1, g.beta2 - 1.0)) * ops.sign(z2)
-    u_eq = u_eq * abs(g.A0) ** (1.0 - g.beta1)
+    if abs(g.A0) != 1.0:  # (a factor of exactly 1.0 for |A0| = 1: the product would be u_eq itself)
+        u_eq = u_eq * abs(g.A0) ** (1.0 - g.beta1)
     # (20): switching control with K1 = delta1 + h2, delta1 from (16); times sign(A0), through which U1 acts on sigma
     u_sw = -g.h1 * sigma - (d0 + d1 * az1 + d2 * az2 + g.h2) * ops.switch(sigma, g.boundary_layer)
-    u_sw = u_sw * (1.0 if g.A0 > 0.0 else -1.0)
+    if not g.A0 > 0.0:  # (times 1.0 for A0 > 0: itself)
+        u_sw = u_sw * -1.0
     return u_sw + u_eq, sigma, az1, az2, p_b1
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..mathops import wrap
@@ -341,8 +343,8 @@ class FixedTime(Accumulator):
             self.z_T1 = np.where(alive[r], z, np.nan)
 
     def result(self, b, final, failed, n_rows, m):
-        zt = self.z_T1[:, b]
-        z_T1 = tuple(float(v) for v in zt) if np.all(np.isfinite(zt)) and self.k_T1 < n_rows else None
+        zt = tuple(float(v) for v in self.z_T1[:, b])
+        z_T1 = zt if all(map(math.isfinite, zt)) and self.k_T1 < n_rows else None
         return fixed_time_metrics(self.ctx.controller, z_T1, self.ctx.tolerance, self.ctx.bounds_of(b), m["settling_time"])
 
 
