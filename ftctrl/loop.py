@@ -275,14 +275,15 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     k = -1
     tick = progress.ticker()  # an active progress display: told each block's simulated time
     none_left = B == 0
-    as_array = _Constants(B)
+    as_array, floats = _Constants(B), getattr(plant, "float_inputs", False)
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
             if stop is not None and stop.is_set():  # another thread was interrupted (run_batch_metrics)
                 raise BatchStopped(f"stopped at step {k} of {n_steps}")
             u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
-            u0, u1 = as_array(0, u0), as_array(1, u1)  # a constant input (e.g. A0 before T1) for every member
+            if not floats:  # a constant input (e.g. A0 before T1) for every member
+                u0, u1 = as_array(0, u0), as_array(1, u1)
             j = k - k0
             row = buf[j]
             alive_buf[j] = alive

@@ -104,7 +104,9 @@ class BatchPlant(Protocol):
     controller is fed odometry), produced by ``metric_values()`` before each step;
     ``step_columns`` name per-row columns the step itself produces (e.g. wheel torques and
     whether the wheel commands saturated), read by ``step_values()`` right after it. The
-    metrics read both (:mod:`ftctrl.metrics`); nothing is computed inside the plant.
+    metrics read both (:mod:`ftctrl.metrics`); nothing is computed inside the plant. A plant with
+    ``float_inputs = True`` is given an input the law returns as one float for every member (e.g.
+    A0 before T1) as that float, not as an array of it.
     """
 
     name: str

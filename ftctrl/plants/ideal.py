@@ -323,6 +323,9 @@ class IdealPlantBatch(_IdealBase):
     def __init__(self, model, initial, disturbance, dt, n_steps, theta_margin=1e-3, state_limit=1e6, inputs="chained",
                  reading="chained"):
         self._setup(model, dt, n_steps, theta_margin, state_limit, inputs, reading)
+        # (9) written out (rk4_chained) takes an input the same for every member as the float itself:
+        # the same arithmetic per member, fewer array operations (ftctrl.loop._batch_loop)
+        self.float_inputs = self.rhs is chained_rhs
         x, y, th = (np.asarray(v, dtype=float) for v in initial)
         self.batch = x.shape[0]
         self._initial = (x, y, np.tan(th) if model == "chained" else th)
