@@ -225,3 +225,21 @@ def test_anftsmc_sliding_phase_is_the_printed_law_bit_for_bit(preset, A0, ops):
         ref = _sliding_phase_as_printed(g, *zi, mi, DT, ops)
         assert got[0] == ref[0] and np.array_equal(got[1], ref[1]) and np.array_equal(got[3][0], ref[3])
         assert all(np.array_equal(a, b) for a, b in zip(got[2], ref[2]))
+
+
+@pytest.mark.parametrize("boundary_layer", [0.0, 0.05])
+@pytest.mark.parametrize("ops", [SCALAR, ARRAY], ids=["scalar", "array"])
+def test_fixed_time_u0_is_the_printed_law_bit_for_bit(boundary_layer, ops):
+    # (10)/(40) with |Z0| and sign(Z0) computed once: the same bits as with Ops.sig and Ops.switch
+    import dataclasses
+
+    from ftctrl.controllers.nftsmc import fixed_time_u0
+
+    g = dataclasses.replace(controllers.get("anftsmc").presets["paper"], boundary_layer=boundary_layer)
+    rng = np.random.default_rng(11)
+    z0 = rng.normal(scale=3.0, size=300) * 10.0 ** rng.integers(-8, 2, size=300)
+    z0[:3] = (0.0, -0.0, 1e-300)
+    cases = [z0] if ops is ARRAY else list(z0)
+    for z in cases:
+        ref = -g.c0 * ops.sig(z, g.alpha1) - g.c1 * ops.sig(z, g.alpha2) - g.c2 * ops.switch(z, g.boundary_layer)
+        assert np.array_equal(fixed_time_u0(g, z, ops), ref)

@@ -115,8 +115,11 @@ def adaptation_weight(g: SwitchingGains) -> float:
 
 
 def fixed_time_u0(g: SwitchingGains, z0, ops: Ops):
-    """U0 for t > T1, eq. (10)/(40)."""
-    return -g.c0 * ops.sig(z0, g.alpha1) - g.c1 * ops.sig(z0, g.alpha2) - g.c2 * ops.switch(z0, g.boundary_layer)
+    """U0 for t > T1, eq. (10)/(40): ``-c0 sig(Z0)^alpha1 - c1 sig(Z0)^alpha2 - c2 sign(Z0)`` (Ops.sig
+    written out, ``|Z0|`` and ``sign(Z0)`` computed once)."""
+    a, s = abs(z0), ops.sign(z0)
+    sw = s if g.boundary_layer <= 0.0 else ops.switch(z0, g.boundary_layer)  # (Ops.switch: sign for no layer)
+    return -g.c0 * (ops.power(a, g.alpha1) * s) - g.c1 * (ops.power(a, g.alpha2) * s) - g.c2 * sw
 
 
 @dataclass(frozen=True)
