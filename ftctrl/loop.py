@@ -303,7 +303,7 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
                     row[k_after + i] = v
             if feed is not None:
                 z = feed(z)
-            if failed_now.any():
+            if np.logical_or.reduce(failed_now):  # (any(): the same, without its Python wrapper)
                 _record_failures(plant, failed_now, failures, rows_of, k, dt)
                 alive &= ~failed_now
                 # the plant parks a failed member at the origin; restart its memory too, so it
