@@ -109,6 +109,10 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
     """
     dt = plant.dt
     feed = state_map(plant.state_coordinates, controller.coordinates)
+    if observer is None and feed is None and type(controller).step is Controller.step:
+        done = _simulate_compiled(controller, plant, n_steps)
+        if done is not None:
+            return done
     z = plant.reset()
     if feed is not None:
         z = feed(z)
@@ -172,6 +176,38 @@ def simulate(controller: Controller, plant: Plant, n_steps: int, observer=None, 
     else:
         plant_cols = plant.columns(data[:, 1:4], 0, n_rows)
     return _assemble(controller, plant, names, data, plant_cols, failure, dt, n_steps, zf, memf, tf)
+
+
+def _simulate_compiled(controller: Controller, plant: Plant, n_steps: int) -> Trajectory | None:
+    """:func:`simulate` through the plant's compiled per-step path (:mod:`ftctrl.compiled`), where
+    the plant offers one for this run (``plant.compiled_runner``), else ``None``. The same rows,
+    final state and failure as the Python loop; ``None`` also where the compiled run gave up (the
+    Python loop then runs from the reset). A progress display is told between blocks of
+    :data:`PROGRESS_STEPS` steps, as the Python loop tells it."""
+    offer = getattr(plant, "compiled_runner", None)
+    run = offer(controller, n_steps) if offer is not None else None
+    if run is None:
+        return None
+    dt = plant.dt
+    tick = progress.ticker()
+    block = PROGRESS_STEPS if tick is not None else n_steps
+    failure = None
+    for start in range(0, n_steps, block):
+        stop = min(start + block, n_steps)
+        out = run.run(start, stop)
+        if out is None:
+            return None
+        k, err = out
+        if err is not None:
+            failure = Failure(err.reason, (k + 1) * dt, err.state)
+            break
+        if tick is not None:
+            tick((stop - start) * dt)
+    n_rows = n_steps if failure is None else k + 1
+    data, z, mem = run.result(n_rows)
+    zf, memf, tf = (z, mem, n_steps * dt) if failure is None else (None, None, None)
+    plant_cols = plant.columns(data[:, 1:4], 0, n_rows)
+    return _assemble(controller, plant, log_names(controller), data, plant_cols, failure, dt, n_steps, zf, memf, tf)
 
 
 def _assemble(controller, plant, names, data, plant_cols, failure, dt, n_steps, zf=None, memf=None, tf=None,

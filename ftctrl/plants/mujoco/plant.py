@@ -211,8 +211,37 @@ class MujocoPlant(Plant):
         self._no_warn = [0] * len(self._warn)
         self._pushed = self._use_d or self._forces is not None
         plain = not (self._wheel_d or self._pushed or self._odometry) and self.rate_accel is None and self._noise is None
+        self._plain = plain  # (the configuration the compiled path covers: compiled_runner)
         self.step = self._plain_step() if plain else self._step  # (an instance attribute: the class's step is _step)
         return self._z
+
+    def compiled_runner(self, controller, n_steps: int):
+        """The compiled per-step path of this run (:mod:`.compiled`, :mod:`ftctrl.compiled`), or
+        ``None``: numba absent or switched off, a configuration other than :meth:`_plain_step`'s,
+        a law that does not translate, or a run too short for the compile."""
+        from ... import compiled as fast
+
+        if not (self._plain and fast.available()):
+            return None
+        from .compiled import runner
+
+        return runner(self, controller, n_steps)
+
+    def _failure_after_step(self) -> RunFailure | None:
+        """The failure :meth:`_plain_step` raises after its ``mj_step`` in the present state (where
+        the compiled loop stopped), or ``None`` (nothing it would raise)."""
+        if self._warn.tolist() != self._no_warn:
+            return RunFailure(warning_reason(mdl.WARNINGS, self._warn.tolist()), self._state_dict())
+        x, y, _, w, qx, qy, qz = self._root.tolist()
+        th, up, ok = chassis_pose(SCALAR, x, y, w, qx, qy, qz, self.state_limit)
+        if not ok:
+            reason = failure_reason(x, y, up, self.state_limit)
+            return RunFailure(reason, self._state_dict()) if reason else None
+        self._pose = self._z = (x, y, th)
+        self._theta_fb = th
+        if self._chained and not heading_ok(th, self.theta_max):
+            return RunFailure(singularity_reason(self.theta_max), self._state_dict())
+        return None
 
     def true_pose(self) -> tuple[float, float, float]:
         """The free joint, read by name: (x, y) of the chassis frame, heading from its quaternion."""
