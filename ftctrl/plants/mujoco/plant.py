@@ -47,6 +47,8 @@ from .maths import (
 from .sensors import GZ, POS_L, POS_R, TORQUE_L, TORQUE_R, VEL_L, VEL_R, VX, VY, sensor_index
 from .wrench import RawForces, ServoInverse, nominal_demand, push_forces, sample_wrench, servo_inverse, traction_of
 
+_MJ_STEP = mujoco.mj_step  # the compiled path calls MuJoCo's C mj_step itself: only where this one is in use
+
 
 class MujocoPlant(Plant):
     """The physics plant. See the module docstring for what happens in a control step.
@@ -211,8 +213,8 @@ class MujocoPlant(Plant):
         self._no_warn = [0] * len(self._warn)
         self._pushed = self._use_d or self._forces is not None
         plain = not (self._wheel_d or self._pushed or self._odometry) and self.rate_accel is None and self._noise is None
-        self._plain = plain  # (the configuration the compiled path covers: compiled_runner)
         self.step = self._plain_step() if plain else self._step  # (an instance attribute: the class's step is _step)
+        self._plain = self.step if plain else None  # (the configuration the compiled path covers: compiled_runner)
         return self._z
 
     def compiled_runner(self, controller, n_steps: int):
@@ -221,8 +223,8 @@ class MujocoPlant(Plant):
         a law that does not translate, or a run too short for the compile."""
         from ... import compiled as fast
 
-        if not (self._plain and fast.available()):
-            return None
+        if self._plain is None or self.step is not self._plain or self._mj_step is not _MJ_STEP or not fast.available():
+            return None  # (also where the step or mujoco.mj_step was replaced: the Python path sees the replacement)
         from .compiled import runner
 
         return runner(self, controller, n_steps)

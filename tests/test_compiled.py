@@ -1,0 +1,136 @@
+"""The compiled per-step path of the single MuJoCo run (ftctrl.compiled, numba) gives the Python
+path's run bit for bit: every column, the final state, the metrics and a failure's reason, time
+and state; where numba is absent or a law does not translate, the Python path runs."""
+
+import os
+import re
+
+import numpy as np
+import pytest
+
+from ftctrl import compiled, runner, scenario
+from ftctrl.controllers.aicardi1995 import Aicardi1995
+from ftctrl.loop import simulate
+from ftctrl.resources import bundled_scenarios
+
+pytest.importorskip("numba")
+
+CASES = {
+    # a unicycle law driving at its wheel-speed limit (saturated): 2 and 1 physics steps per control step
+    "aicardi_2to1": ("baseline_aicardi1995", ["duration=2", "control_dt=0.002", "initial.x=8", "initial.y=4"]),
+    "aicardi_1to1": ("baseline_aicardi1995", ["duration=2", "control_dt=0.001", "initial.x=8", "initial.y=4"]),
+    # the paper's chained law in the plain configuration (no disturbance), past its switch at T1 = 4 s
+    "anftsmc": ("physics_case1_anftsmc", ["duration=4.5", "disturbance.preset=none"]),
+    # failed runs: the tan(theta) singularity, a state blow-up (theta_feedback: the heading fed before the step)
+    "anftsmc_singular": ("physics_case1_anftsmc", ["duration=3", "disturbance.preset=none", "initial.x=3",
+                                                   "initial.y=3", "initial.theta=1.45"]),
+    "anftsmc_blowup": ("physics_case1_anftsmc", ["duration=3", "disturbance.preset=none", "initial.x=3", "initial.y=3",
+                                                 "failure.state_limit=3.05"]),
+}
+
+
+def _run(name, sets, mode, controller=None):
+    old = os.environ.get(compiled.ENV)
+    os.environ[compiled.ENV] = mode
+    try:
+        scn = scenario.load(bundled_scenarios()[name], ["plant=mujoco", *sets])
+        plant = runner.build_plant(scn, "mujoco")
+        if controller is None:
+            return runner.run_on(scn, "mujoco", plant), plant
+        return simulate(controller, plant, scn.n_steps), plant
+    finally:
+        if old is None:
+            del os.environ[compiled.ENV]
+        else:
+            os.environ[compiled.ENV] = old
+
+
+def _same(a, b):
+    assert a.columns.keys() == b.columns.keys() and a.n_rows == b.n_rows > 0
+    for k in a.columns:
+        assert np.array_equal(a.columns[k], b.columns[k], equal_nan=True), k
+        assert a.columns[k].view(np.int64).tolist() == b.columns[k].view(np.int64).tolist(), k  # bits (signed zeros)
+    assert a.final == b.final
+    assert (a.failure is None) == (b.failure is None)
+    if a.failure is not None:
+        assert (a.failure.reason, a.failure.t, a.failure.state) == (b.failure.reason, b.failure.t, b.failure.state)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """Each case on both paths (the compiled modules compiled once, or loaded from the cache)."""
+    return {case: (_run(*CASES[case], "1"), _run(*CASES[case], "0")) for case in CASES}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_compiled_path_gives_the_python_paths_run_bit_for_bit(runs, case):
+    (fast, fast_plant), (slow, slow_plant) = runs[case]
+    assert isinstance(fast_plant._rows, np.ndarray) and isinstance(slow_plant._rows, list)  # each took its path
+    _same(fast.trajectory, slow.trajectory)
+    assert fast.metrics == slow.metrics or (str(fast.metrics) == str(slow.metrics))  # (NaN metrics: compared as text)
+    fails = {"anftsmc_singular": "singularity", "anftsmc_blowup": "state blow-up"}
+    f = fast.trajectory.failure
+    assert (f is None) == (case not in fails)
+    if f is not None:
+        assert fails[case] in f.reason and fast.trajectory.n_rows * fast.trajectory.dt == pytest.approx(f.t)
+
+
+def test_without_numba_the_python_path_runs(monkeypatch, runs):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "numba", None)  # import numba: ImportError
+    assert not compiled.available()
+    (fast, _), _ = runs["aicardi_2to1"]
+    slow, plant = _run(*CASES["aicardi_2to1"], "1")
+    assert isinstance(plant._rows, list)
+    _same(fast.trajectory, slow.trajectory)
+
+
+class _Untranslatable(Aicardi1995):
+    """A law that reads an attribute of the controller other than its gains: not translated."""
+
+    scale = 1.0
+
+    def law(self, t, x, y, phi, memory, dt, ops):
+        v, om, memory, sig = super().law(t, x, y, phi, memory, dt, ops)
+        return self.scale * v, om, memory, sig
+
+
+class _Divides(Aicardi1995):
+    """A law that divides by zero at t = 0.5 s: ZeroDivisionError on both paths (compiled: the run is
+    given up and done in Python, which fails with the arithmetic error)."""
+
+    def law(self, t, x, y, phi, memory, dt, ops):
+        return 1.0 / (t - 0.5), 0.0, memory, (x, y, phi)
+
+
+@pytest.mark.parametrize("cls", [_Untranslatable, _Divides])
+def test_a_law_that_does_not_compile_or_raises_runs_in_python(cls):
+    name, sets = CASES["aicardi_2to1"]
+    before = len(compiled.stats["skipped"])
+    fast, fast_plant = _run(name, sets, "1", cls())
+    slow, _ = _run(name, sets, "0", cls())
+    assert isinstance(fast_plant._rows, list) and len(compiled.stats["skipped"]) > before
+    _same(fast, slow)
+    if cls is _Divides:
+        assert "arithmetic error" in fast.failure.reason and fast.n_rows == 250
+
+
+def test_off_and_auto(monkeypatch):
+    name, sets = CASES["aicardi_2to1"]
+    _, plant = _run(name, sets, "0")
+    assert isinstance(plant._rows, list)  # FTCTRL_COMPILED=0
+    monkeypatch.setattr(compiled, "_loaded", {})
+    _, plant = _run(name, sets, "auto")
+    assert isinstance(plant._rows, list)  # auto: 1,000 steps, nothing compiled in this process yet: Python
+
+
+def test_the_translation_folds_the_gains_and_drops_the_options_that_are_off():
+    from ftctrl.compiled.ops import NAMES
+    from ftctrl.compiled.translate import Translator
+
+    tr = Translator(NAMES)
+    tr.function(Aicardi1995.law, {"self": Aicardi1995()})
+    src = tr.source()
+    assert not re.search(r"\b(g|self|ops)\.|goal_radius|v_max", src), src
+    assert "memory = (inside,)" not in src and "2.7 * alpha" in src  # the zone (goal_radius 0) is gone; k folded
