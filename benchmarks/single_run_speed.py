@@ -24,6 +24,11 @@ Two comparisons (issue 22, section 3), every pair of sides interleaved rep by re
    loop's final states are compared with the numpy path's (``max |dz|``, after 6 s and after 3 s, before the
    switch: after T1 the sign() terms chatter and amplify rounding differences). Compile time excluded.
 
+The run is measured on both per-step paths, interleaved: the compiled one (``ftctrl.compiled``,
+the default where numba is installed; ``ratio``) and the Python one (``FTCTRL_COMPILED=0``;
+``ratio_python``). The compile (or the load from ftctrl's cache) happens in the first, untimed run
+of each case, and is reported (``compile_s``, ``compile_from``: cold, cache, or process for a module an earlier case loaded).
+
 Every comparison is also given in CPU time (``time.process_time``: on a busy machine the wall
 clock also counts the waits for a core), and the end-to-end one as the median of the per-rep
 ratios (raw and run measured back to back) beside the ratio of the best times.
@@ -65,7 +70,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _docs import write_section  # noqa: E402
 
-from ftctrl import cli, controllers, loop, runner, scenario  # noqa: E402
+from ftctrl import cli, compiled, controllers, loop, runner, scenario  # noqa: E402
 from ftctrl.disturbances import PRESETS  # noqa: E402
 from ftctrl.plants.ideal import IdealPlantBatch  # noqa: E402
 from ftctrl.resources import bundled_scenarios  # noqa: E402
@@ -86,13 +91,27 @@ def _sets(name, extra, dt):
     return [f"duration={DURATION}", f"control_dt={dt}", *extra]
 
 
-def e2e(name, extra, dt, out):
+@contextlib.contextmanager
+def per_step_path(python: bool):
+    """The Python per-step path (``FTCTRL_COMPILED=0``) or the compiled one (``=1``) inside."""
+    old = os.environ.get(compiled.ENV)
+    os.environ[compiled.ENV] = "0" if python else "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(compiled.ENV, None)
+        else:
+            os.environ[compiled.ENV] = old
+
+
+def e2e(name, extra, dt, out, python=False):
     """Wall time of ``ftctrl run`` (in process), its exit code and the physics steps it ran."""
     argv = ["run", name, "--plant", "mujoco", "--out", out, "--quiet", "--overwrite"]
     for s in _sets(name, extra, dt):
         argv += ["--set", s]
     t0, c0 = time.perf_counter(), time.process_time()
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()), per_step_path(python):
         code = cli.main(argv)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     return wall, cpu, code
@@ -100,17 +119,26 @@ def e2e(name, extra, dt, out):
 
 def run_facts(name, extra, dt):
     """One run through the library: rows run, failure, the median driving wheel commands, the
-    model (the run's own, built from the scenario) and the share of rows with the robot driving."""
+    model (the run's own, built from the scenario), the share of rows with the robot driving, and
+    the compiled path's compile (or cache load) time: this run is its first in the process."""
     scn = scenario.load(bundled_scenarios()[name], ["plant=mujoco", *_sets(name, extra, dt)])
     plant = runner.build_plant(scn, "mujoco")
-    run = runner.run_on(scn, "mujoco", plant)
+    seen = dict(compiled.stats["compile_s"])
+    cached = compiled.cache_dir().exists() and any(compiled.cache_dir().glob("__pycache__/*.nbi"))
+    with per_step_path(False):
+        run = runner.run_on(scn, "mujoco", plant)
+    new = {k: v for k, v in compiled.stats["compile_s"].items() if k not in seen}
     c = run.trajectory.columns
     wl, wr = c["wheel_cmd_l"], c["wheel_cmd_r"]
     driving = (np.abs(wl) > 1.0) | (np.abs(wr) > 1.0)
     ctrl = (float(np.median(wl[driving])), float(np.median(wr[driving]))) if driving.any() else (8.0, 10.0)
     fail = run.trajectory.failure
     return {"rows": run.trajectory.n_rows, "n_sub": plant.n_sub, "failed_at": None if fail is None else fail.t,
-            "driving_share": float(driving.mean()), "ctrl": ctrl, "model": plant.model}
+            "driving_share": float(driving.mean()), "ctrl": ctrl, "model": plant.model,
+            "compiled": isinstance(plant._rows, np.ndarray), "compile_s": sum(new.values()) if new else None,
+            # where the compiled module came from: compiled now, ftctrl's cache, or an earlier case of this run
+            "compile_from": ("cache" if cached else "cold") if new else ("process" if isinstance(plant._rows, np.ndarray)
+                                                                         else None)}
 
 
 def raw_mj_step(model, ctrl, n):
@@ -129,7 +157,7 @@ def end_to_end_rows(reps):
     rows = []
     cases = [(DRIVE, dt, n) for dt, n in RATIOS] + [(PAPER, dt, n) for dt, n in RATIOS]
     facts = {c: run_facts(c[0][0], c[0][1], c[1]) for c in cases}
-    times = {c: {"raw": [], "run": [], "raw_cpu": [], "run_cpu": []} for c in cases}
+    times = {c: {"raw": [], "run": [], "raw_cpu": [], "run_cpu": [], "py": [], "py_cpu": []} for c in cases}
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(reps):
             for c in cases:  # interleaved: raw, run, raw, run ...
@@ -142,6 +170,10 @@ def end_to_end_rows(reps):
                 times[c]["run"].append(wall)
                 times[c]["run_cpu"].append(cpu)
                 f["exit"] = code
+                wall, cpu, code = e2e(name, extra, dt, os.path.join(tmp, "o"), python=True)  # the Python per-step path
+                times[c]["py"].append(wall)
+                times[c]["py_cpu"].append(cpu)
+                assert code == f["exit"]
     for c in cases:
         (name, extra), dt, n_sub = c
         f, t = facts[c], times[c]
@@ -152,7 +184,12 @@ def end_to_end_rows(reps):
                      "ratio_cpu": min(t["raw_cpu"]) / min(t["run_cpu"]),
                      "ratio_paired_median": statistics.median(a / b for a, b in zip(t["raw"], t["run"])),
                      "target": TARGETS[n_sub] if (name, extra) == DRIVE else None, "raw_all": t["raw"], "run_all": t["run"],
-                     "raw_cpu_all": t["raw_cpu"], "run_cpu_all": t["run_cpu"]})
+                     "raw_cpu_all": t["raw_cpu"], "run_cpu_all": t["run_cpu"],
+                     # the compiled path (ratio above; compile_s: its first run, excluded) and the Python one
+                     "compiled": f["compiled"], "compile_s": f["compile_s"], "compile_from": f["compile_from"],
+                     "run_python_s": min(t["py"]), "ratio_python": raw / min(t["py"]),
+                     "ratio_python_cpu": min(t["raw_cpu"]) / min(t["py_cpu"]), "run_python_all": t["py"],
+                     "run_python_cpu_all": t["py_cpu"]})
     return rows
 
 
@@ -324,6 +361,18 @@ def render(record) -> str:
             md.append(f"| {r['label']} | {e['scenario']} | {e['physics_steps_per_control']} | {e['rows']} | {fa} | "
                       f"{e['raw_s']:.3f} | {e['run_s']:.3f} | {e['ratio']:.3f} | {e['ratio_cpu']:.3f} | "
                       f"{e['ratio_paired_median']:.3f} | {tg} | {met} |")
+    py = [(r, e) for r in runs for e in r.get("end_to_end", []) if "ratio_python" in e]
+    if py:  # (results before the compiled path have one path only)
+        md += ["", "The same runs on the Python per-step path (`FTCTRL_COMPILED=0`); the table above is the default "
+               "path, compiled (`ftctrl.compiled`) where numba is installed. compile: the first, untimed run's compile "
+               "(cold) or load from ftctrl's cache.", "",
+               "| label | scenario | physics steps per control step | compiled | compile [s] | Python run [s] | wall | cpu |",
+               "|---|---|---|---|---|---|---|---|"]
+        for r, e in py:
+            cs = ("-" if e["compile_s"] is None else f"{e['compile_s']:.2f}") + (
+                f" ({e['compile_from']})" if e["compile_from"] else "")
+            md.append(f"| {r['label']} | {e['scenario']} | {e['physics_steps_per_control']} | {_yes(e['compiled'])} | "
+                      f"{cs} | {e['run_python_s']:.3f} | {e['ratio_python']:.3f} | {e['ratio_python_cpu']:.3f} |")
     md += ["", "### The batched ideal plant against a numba per-member loop of the same law", "",
            f"ANFTSMC paper gains on (9), case 1 disturbance, {BATCH:,} members from random initial poses, "
            f"{BATCH_STEPS:,} steps of {BATCH_DT:g} s (past the switch at T1 = 4 s); numpy: `loop._batch_loop` alone; "
@@ -396,6 +445,11 @@ def main() -> int:
         print(f"{r['scenario']:<24} {r['control_dt']:>7g} {r['physics_steps_per_control']:>9d} {r['rows']:>6d} {fa:>9} "
               f"{r['driving_share']:>5.2f} {r['raw_s']:>7.3f} {r['run_s']:>7.3f} {r['ratio']:>7.3f} {r['ratio_cpu']:>6.3f} "
               f"{r['ratio_paired_median']:>6.3f} {tg:>6}")
+        if "ratio_python" in r:
+            cs = "-" if r["compile_s"] is None else f"{r['compile_s']:.2f} s"
+            cs += f" ({r['compile_from']})" if r["compile_from"] else ""
+            print(f"{'':<24} compiled path: {r['compiled']}, compile {cs}; Python path: run {r['run_python_s']:.3f} s, "
+                  f"raw/run {r['ratio_python']:.3f}, cpu {r['ratio_python_cpu']:.3f}")
     b = res.get("batched_ideal")
     if b:
         print(f"batched ideal, {b['members']} members x {b['steps']} steps:")
