@@ -370,7 +370,7 @@ def render(record) -> str:
                "|---|---|---|---|---|---|---|---|"]
         for r, e in py:
             cs = ("-" if e["compile_s"] is None else f"{e['compile_s']:.2f}") + (
-                f" ({e['compile_from']})" if e["compile_from"] else "")
+                f" ({e['compile_from']})" if e.get("compile_from") else "")
             md.append(f"| {r['label']} | {e['scenario']} | {e['physics_steps_per_control']} | {_yes(e['compiled'])} | "
                       f"{cs} | {e['run_python_s']:.3f} | {e['ratio_python']:.3f} | {e['ratio_python_cpu']:.3f} |")
     md += ["", "### The batched ideal plant against a numba per-member loop of the same law", "",
