@@ -134,3 +134,15 @@ def test_the_translation_folds_the_gains_and_drops_the_options_that_are_off():
     src = tr.source()
     assert not re.search(r"\b(g|self|ops)\.|goal_radius|v_max", src), src
     assert "memory = (inside,)" not in src and "2.7 * alpha" in src  # the zone (goal_radius 0) is gone; k folded
+
+
+def test_a_progress_display_is_told_between_blocks_and_the_run_is_the_same(monkeypatch, runs):
+    from ftctrl import loop
+
+    ticks = []
+    monkeypatch.setattr(loop.progress, "ticker", lambda: ticks.append)
+    monkeypatch.setattr(loop, "PROGRESS_STEPS", 300)  # 1,000 steps: blocks of 300, 300, 300, 100
+    (fast, _), (slow, _) = runs["aicardi_2to1"]
+    again, plant = _run(*CASES["aicardi_2to1"], "1")
+    assert isinstance(plant._rows, np.ndarray) and ticks == pytest.approx([0.6, 0.6, 0.6, 0.2])
+    _same(again.trajectory, slow.trajectory)

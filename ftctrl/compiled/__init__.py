@@ -45,14 +45,20 @@ def mode() -> str:
 
 
 def available() -> bool:
-    """numba importable (and the compiled path not switched off)."""
+    """numba installed (not imported here) and the compiled path not switched off."""
     if mode() == "0":
         return False
     try:
-        import numba  # noqa: F401
-    except ImportError:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):
         return False
-    return True
+
+
+def worth(n_steps: int) -> bool:
+    """Whether a run of ``n_steps`` may take the compiled path at all (cheap: before numba is
+    imported or any code translated; :func:`wanted` decides)."""
+    m = mode()
+    return m != "0" and (m == "1" or n_steps >= MIN_STEPS or bool(_loaded)) and available()
 
 
 def cache_dir() -> Path:

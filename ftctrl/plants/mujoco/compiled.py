@@ -46,7 +46,7 @@ from ftctrl.plants.mujoco.compiled import mj_step
 """
 
 _LOOP = """
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_block(start, stop, dt, st, mem, rows, prow, sens_log, sens, ctrl, root, warn, mp, dp, n_sub, act_l, act_r, lim,
               theta_max):
     z0, z1, z2, px, py, pth = st

@@ -223,7 +223,7 @@ class MujocoPlant(Plant):
         a law that does not translate, or a run too short for the compile."""
         from ... import compiled as fast
 
-        if self._plain is None or self.step is not self._plain or self._mj_step is not _MJ_STEP or not fast.available():
+        if self._plain is None or self.step is not self._plain or self._mj_step is not _MJ_STEP or not fast.worth(n_steps):
             return None  # (also where the step or mujoco.mj_step was replaced: the Python path sees the replacement)
         from .compiled import runner
 
