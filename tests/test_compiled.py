@@ -146,3 +146,20 @@ def test_a_progress_display_is_told_between_blocks_and_the_run_is_the_same(monke
     again, plant = _run(*CASES["aicardi_2to1"], "1")
     assert isinstance(plant._rows, np.ndarray) and ticks == pytest.approx([0.6, 0.6, 0.6, 0.2])
     _same(again.trajectory, slow.trajectory)
+
+
+def _registered():
+    from ftctrl.controllers import registry
+
+    return [(n, registry.get(n).default_preset) for n in registry.names()]
+
+
+@pytest.mark.parametrize("name, preset", _registered())
+def test_every_registered_law_compiles_to_the_python_paths_run(name, preset):
+    """Each bundled law (its default preset) is translated and gives the Python path's run (a
+    sub-controller's law, aicardi1995_robust's, included); the first time about 3 s of compile each."""
+    sets = ["duration=1", "disturbance.preset=none", f"controller.name={name}",
+            f"controller.preset={preset}", "initial.x=2", "initial.y=1"]
+    (fast, plant), (slow, _) = _run("physics_case1_anftsmc", sets, "1"), _run("physics_case1_anftsmc", sets, "0")
+    assert isinstance(plant._rows, np.ndarray), compiled.stats["skipped"][-1:]
+    _same(fast.trajectory, slow.trajectory)

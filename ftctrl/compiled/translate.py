@@ -264,6 +264,11 @@ class _Rewrite(ast.NodeTransformer):
         if isinstance(f, ast.Name) and f.id == "float" and len(node.args) == 1 and isinstance(node.args[0], ast.Constant) \
                 and isinstance(node.args[0].value, str):
             return _const(float(node.args[0].value))
+        if isinstance(f, ast.Attribute) and not (isinstance(f.value, ast.Name) and f.value.id in self.dropped):
+            v = self.static(f)
+            if isinstance(v, _Static) and isinstance(v.obj, types.MethodType) and isinstance(v.obj.__func__, types.FunctionType):
+                # a method of a folded object (e.g. a sub-controller's law): its function, ``self`` folded
+                return self.tr.call(v.obj.__func__, node, self, bound=v.obj.__self__)
         if isinstance(f, ast.Attribute):
             node.args = [self.visit(a) for a in node.args]
             node.func = self.visit(f)
@@ -324,17 +329,23 @@ class Translator:
         self.defs.append(f"@{self.decorator}\n{ast.unparse(ast.fix_missing_locations(node))}\n")
         return name
 
-    def call(self, fn, node: ast.Call, rw: _Rewrite) -> ast.Call:
+    def call(self, fn, node: ast.Call, rw: _Rewrite, bound=None) -> ast.Call:
         """A call of the module function ``fn`` from translated code: its object and ``ops``
-        arguments folded or dropped, the rest translated."""
+        arguments folded or dropped, the rest translated. ``bound``: the object of a method call
+        (``fn``'s first parameter, folded)."""
         if any(isinstance(a, ast.Starred) for a in node.args) or any(k.arg is None for k in node.keywords):
             raise Untranslatable(f"starred call of {fn.__qualname__}")
+        params = list(inspect.signature(fn).parameters.values())
+        static, dropped, args = {}, [], []
+        if bound is not None:
+            static[params[0].name] = bound
+            params = params[1:]
         try:
-            bound = inspect.signature(fn).bind(*node.args, **{k.arg: k.value for k in node.keywords})
+            bound_args = inspect.Signature(params).bind(*node.args, **{k.arg: k.value for k in node.keywords})
         except TypeError as err:
             raise Untranslatable(f"call of {fn.__qualname__}: {err}") from err
-        static, dropped, args = {}, [], []
-        for p in inspect.signature(fn).parameters.values():
+        bound = bound_args
+        for p in params:
             if p.name not in bound.arguments:
                 if isinstance(p.default, _NUMBER) or p.default is None:
                     static[p.name] = p.default
