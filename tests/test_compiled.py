@@ -122,7 +122,7 @@ def test_off_and_auto(monkeypatch):
     assert isinstance(plant._rows, list)  # FTCTRL_COMPILED=0
     monkeypatch.setattr(compiled, "_loaded", {})
     _, plant = _run(name, sets, "auto")
-    assert isinstance(plant._rows, list)  # auto: 1,000 steps, nothing compiled in this process yet: Python
+    assert isinstance(plant._rows, list)  # auto: 1,000 steps, nothing loaded in this process: Python
 
 
 def test_the_translation_folds_the_gains_and_drops_the_options_that_are_off():

@@ -27,7 +27,10 @@ import time
 from pathlib import Path
 
 ENV = "FTCTRL_COMPILED"
-MIN_STEPS = 20_000  # auto: the compile (seconds, once per source) pays from about here (docs/architecture.md)
+# auto, a fresh process: numba's import (0.3 s) and the cached module's load (0.6 s, 0.5 s of it numba's import of
+# scipy.linalg) against about 9 us a control step saved: measured to break even near 100,000 steps (ftctrl run,
+# 100 s at 1 ms: 2.0 s either way; 20 s: 1.4 s compiled, 0.9 s Python); a first compile costs 3.5 s more, once
+MIN_STEPS = 150_000
 # what the compiled path did in this process: compile seconds per generated module, and the
 # reasons it was not used (newest last; for benchmarks and tests)
 stats: dict = {"compile_s": {}, "skipped": []}
@@ -78,8 +81,7 @@ def source_key(source: str) -> str:
 def wanted(n_steps: int, source: str) -> bool:
     """Whether a covered run of ``n_steps`` should take the compiled path (module docstring): a
     module already loaded in this process costs nothing; a fresh process pays numba's start and the
-    cache's load (about 0.6 s) or, the first time, the compile (about 3.5 s), against about 8 us a
-    control step saved."""
+    cache's load or, the first time, the compile (:data:`MIN_STEPS`)."""
     if not available():
         return False
     return mode() == "1" or n_steps >= MIN_STEPS or source_key(source) in _loaded
