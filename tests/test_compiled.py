@@ -2,6 +2,7 @@
 path's run bit for bit: every column, the final state, the metrics and a failure's reason, time
 and state; where numba is absent or a law does not translate, the Python path runs."""
 
+import math
 import os
 import re
 
@@ -163,3 +164,28 @@ def test_every_registered_law_compiles_to_the_python_paths_run(name, preset):
     (fast, plant), (slow, _) = _run("physics_case1_anftsmc", sets, "1"), _run("physics_case1_anftsmc", sets, "0")
     assert isinstance(plant._rows, np.ndarray), compiled.stats["skipped"][-1:]
     _same(fast.trajectory, slow.trajectory)
+
+
+def _exp_law(ops, x):
+    return math.exp(x)  # math.exp(1000) raises in Python, numba's gives inf: not translated
+
+
+def _int_law(ops, x):
+    return int(x)
+
+
+class _Mutates:
+    k = 2.0
+
+    def law(self, x, ops):
+        self.k = x
+        return x
+
+
+@pytest.mark.parametrize("fn, static", [(_exp_law, {}), (_int_law, {}), (_Mutates.law, {"self": _Mutates()})])
+def test_what_could_differ_from_python_is_not_translated(fn, static):
+    from ftctrl.compiled.ops import NAMES
+    from ftctrl.compiled.translate import Translator, Untranslatable
+
+    with pytest.raises(Untranslatable):
+        Translator(NAMES).function(fn, static)

@@ -33,7 +33,8 @@ import textwrap
 import types
 
 _NUMBER = (bool, int, float, str)
-_KEEP_BUILTINS = {"abs", "float", "int", "bool", "len", "range"}
+_KEEP_BUILTINS = {"abs", "float", "bool", "len", "range"}  # (not int: int(nan) raises in Python, not in numba)
+_MATH_SAFE = {"isfinite", "isnan", "isinf", "fabs"}  # math functions that never raise (the rest: nbops's, or not at all)
 
 
 class Untranslatable(Exception):
@@ -169,6 +170,8 @@ class _Rewrite(ast.NodeTransformer):
         return node
 
     def visit_Attribute(self, node):
+        if not isinstance(node.ctx, ast.Load):
+            raise Untranslatable(f"assignment to {ast.unparse(node)} in {self.fn.__qualname__}")
         if isinstance(node.value, ast.Name) and node.value.id in self.dropped:  # ops.NAME
             if node.attr not in self.tr.ops_names:
                 raise Untranslatable(f"ops.{node.attr} (not compiled) in {self.fn.__qualname__}")
@@ -178,6 +181,8 @@ class _Rewrite(ast.NodeTransformer):
             return _const(v)
         if isinstance(v, _Static) and callable(v.obj) and self.static(node.value) is not None \
                 and getattr(self.static(node.value), "obj", None) is math:  # math.NAME(...): nbops's where it has it
+            if node.attr not in self.tr.ops_names and node.attr not in _MATH_SAFE:
+                raise Untranslatable(f"math.{node.attr} in {self.fn.__qualname__}")
             mod = "nbops" if node.attr in self.tr.ops_names else "math"
             return ast.Attribute(ast.Name(mod, ast.Load()), node.attr, ast.Load())
         if v is not None:
