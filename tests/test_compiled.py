@@ -166,8 +166,8 @@ def test_every_registered_law_compiles_to_the_python_paths_run(name, preset):
     _same(fast.trajectory, slow.trajectory)
 
 
-def _exp_law(ops, x):
-    return math.exp(x)  # math.exp(1000) raises in Python, numba's gives inf: not translated
+def _log_law(ops, x):
+    return math.log(x)  # math.log(0.0) raises in Python, numba's gives -inf: not translated
 
 
 def _int_law(ops, x):
@@ -182,7 +182,7 @@ class _Mutates:
         return x
 
 
-@pytest.mark.parametrize("fn, static", [(_exp_law, {}), (_int_law, {}), (_Mutates.law, {"self": _Mutates()})])
+@pytest.mark.parametrize("fn, static", [(_log_law, {}), (_int_law, {}), (_Mutates.law, {"self": _Mutates()})])
 def test_what_could_differ_from_python_is_not_translated(fn, static):
     from ftctrl.compiled.ops import NAMES
     from ftctrl.compiled.translate import Translator, Untranslatable

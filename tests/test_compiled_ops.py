@@ -42,10 +42,14 @@ def _differ(name, scalar_fn, *cols):
 
 @pytest.mark.parametrize("name", ["sign", "sat", "sin", "cos", "tan", "atan", "sinc", "expm1", "sqrt", "tanh", "wrap", "any"])
 def test_every_unary_primitive_gives_scalars_bits(name):
-    x = _values(1)
+    x = _values(1) + [709.0, 710.0, -750.0]
     if name == "wrap":
         x = x + [v * 7.0 for v in x] + [math.pi * k for k in range(-9, 10)]
     assert _differ(name, getattr(SCALAR, name), x) == []
+
+
+def test_exp_is_maths():
+    assert _differ("exp", math.exp, _values(8) + [709.0, 710.0, -750.0, 1e3]) == []
 
 
 @pytest.mark.parametrize("name", ["atan2", "copysign", "minimum", "maximum", "pow"])

@@ -113,6 +113,14 @@ def expm1(x):
 
 
 @njit
+def exp(x):  # (math.exp, which a law may call directly)
+    r = math.exp(x)
+    if math.isinf(r) and not math.isinf(x):
+        raise OverflowError("math range error")
+    return r
+
+
+@njit
 def pow(x, p):  # noqa: A001  (Ops.pow: Python's float x ** p)
     """``x ** p`` as CPython's float power: the C library's ``pow``; ZeroDivisionError for 0 to a
     negative power, OverflowError where a finite power overflows, and a negative base to a
@@ -166,6 +174,6 @@ def wrap(x):
     return y + _TAU if y <= -_PI else y
 
 
-# what translated code may call as nbops.NAME (ops.NAME in a law, math.NAME where it is one of these)
+# what translated code may call as nbops.NAME (ops.NAME in a law, math.NAME where it is one of these; exp is math's)
 NAMES = frozenset(("sign", "sat", "sin", "cos", "tan", "atan", "atan2", "sinc", "copysign", "minimum", "maximum", "where",
-                   "any", "sqrt", "expm1", "pow", "power", "sig", "switch", "tanh", "wrap"))
+                   "any", "sqrt", "expm1", "exp", "pow", "power", "sig", "switch", "tanh", "wrap"))
