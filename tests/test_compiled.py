@@ -105,6 +105,21 @@ class _Divides(Aicardi1995):
         return 1.0 / (t - 0.5), 0.0, memory, (x, y, phi)
 
 
+class _NanInput(Aicardi1995):
+    """NaN wheel commands from t = 0.1 s: MuJoCo's warning (mjWARN_BADCTRL) ends the run on both paths."""
+
+    def law(self, t, x, y, phi, memory, dt, ops):
+        return (1.0 if t < 0.1 else float("nan")), 0.0, memory, (x, y, phi)
+
+
+def test_a_mujoco_warning_ends_the_compiled_run_as_the_python_one():
+    name, sets = CASES["aicardi_2to1"]
+    fast, plant = _run(name, sets, "1", _NanInput())
+    slow, _ = _run(name, sets, "0", _NanInput())
+    assert isinstance(plant._rows, np.ndarray) and "mjWARN_BADCTRL" in fast.failure.reason and fast.n_rows == 51
+    _same(fast, slow)
+
+
 @pytest.mark.parametrize("cls", [_Untranslatable, _Divides])
 def test_a_law_that_does_not_compile_or_raises_runs_in_python(cls):
     name, sets = CASES["aicardi_2to1"]
