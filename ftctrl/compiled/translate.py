@@ -346,17 +346,16 @@ class Translator:
             static[params[0].name] = bound
             params = params[1:]
         try:
-            bound_args = inspect.Signature(params).bind(*node.args, **{k.arg: k.value for k in node.keywords})
+            given = inspect.Signature(params).bind(*node.args, **{k.arg: k.value for k in node.keywords}).arguments
         except TypeError as err:
             raise Untranslatable(f"call of {fn.__qualname__}: {err}") from err
-        bound = bound_args
         for p in params:
-            if p.name not in bound.arguments:
-                if isinstance(p.default, _NUMBER) or p.default is None:
+            if p.name not in given:
+                if isinstance(p.default, _NUMBER):
                     static[p.name] = p.default
                     continue
                 raise Untranslatable(f"default {p.name} of {fn.__qualname__}")
-            a = bound.arguments[p.name]
+            a = given[p.name]
             if isinstance(a, ast.Name) and a.id in rw.dropped:
                 dropped.append(p.name)
                 continue
