@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import progress
+from .compiled.batch import batch_law
 from .controllers.base import Controller
 from .mathops import SCALAR
 from .plants.base import Failure, Plant, RunFailure
@@ -312,12 +313,13 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     tick = progress.ticker()  # an active progress display: told each block's simulated time
     none_left = B == 0
     as_array, floats = _Constants(B), getattr(plant, "float_inputs", False)
+    law = batch_law(controller, B, n_steps)  # controller.step_batch, or its compiled member loop (ftctrl.compiled)
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt
             if stop is not None and stop.is_set():  # another thread was interrupted (run_batch_metrics)
                 raise BatchStopped(f"stopped at step {k} of {n_steps}")
-            u0, u1, mem_next, sig = controller.step_batch(t, z, mem, dt)
+            u0, u1, mem_next, sig = law(t, z, mem, dt)
             if not floats:  # a constant input (e.g. A0 before T1) for every member
                 u0, u1 = as_array(0, u0), as_array(1, u1)
             j = k - k0
