@@ -65,8 +65,8 @@ def test_every_binary_primitive_gives_scalars_bits(name):
 @pytest.mark.parametrize("name", ["power", "sig", "switch"])
 def test_power_sig_and_switch_give_scalars_bits(name):
     x = _values(4)
-    for p in ((0.0, 0.01, 0.05, 2.5) if name == "switch" else (2.0, 0.5, -1.0, 3.0, 5.0 / 3.0, 2.0 / 3.0, 0.3, 1.2)):
-        args = [abs(v) for v in x] if name == "power" else x
+    for p in ((0.0, 0.01, 0.05, 2.5) if name == "switch" else (2.0, 0.5, -1.0, 1.0, 3.0, 5.0 / 3.0, 2.0 / 3.0, 0.3, 1.2)):
+        args = [abs(v) for v in x] + (x if p == 1.0 else []) if name == "power" else x  # (1.0: negatives too)
         assert _differ(name, getattr(SCALAR, name), args, [p] * len(args)) == [], p
 
 

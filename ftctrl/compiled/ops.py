@@ -137,6 +137,8 @@ def pow(x, p):  # noqa: A001  (Ops.pow: Python's float x ** p)
 
 @njit
 def power(x, p):
+    if p == 1.0:  # (not SCALAR's test, its bits: pow(x, 1.0) is x exactly; a pow less, e.g. ANFTSMC's beta2 - 1)
+        return x
     if p == 2.0:
         return x * x
     if p == 0.5:
