@@ -292,12 +292,20 @@ def batch_rows(reps):
     fn = numba_loop()
     if fn is not None:
         numba_call(fn, c, make)  # compile
-    times = {"numpy": [], "metrics": [], "numba": []}
+    seen = dict(compiled.stats["compile_s"])
+    cached = compiled.cache_dir().exists() and any(compiled.cache_dir().glob("__pycache__/*.nbi"))
+    with per_step_path(False):
+        numpy_batch(c, make)  # the compiled law's compile (or load from ftctrl's cache), untimed
+    new = {k: v for k, v in compiled.stats["compile_s"].items() if k not in seen}
+    # numpy, metrics: the compiled law (FTCTRL_COMPILED=1, the default from 1e7 member-steps where numba is
+    # installed); *_python: the ARRAY law (controller.step_batch, FTCTRL_COMPILED=0)
+    times = {"numpy": [], "metrics": [], "numpy_python": [], "metrics_python": [], "numba": []}
     cpu = {k: [] for k in times}
 
     def timed(key, fn_, *args):
         t0, c0 = time.perf_counter(), time.process_time()
-        out = fn_(*args)
+        with per_step_path(key.endswith("_python")):
+            out = fn_(*args)
         times[key].append(time.perf_counter() - t0)
         cpu[key].append(time.process_time() - c0)
         return out
@@ -305,11 +313,16 @@ def batch_rows(reps):
     for _ in range(reps):
         z_np, rows_np = timed("numpy", numpy_batch, c, make)
         timed("metrics", metrics_batch, initial)
+        z_py, rows_py = timed("numpy_python", numpy_batch, c, make)
+        timed("metrics_python", metrics_batch, initial)
         if fn is not None:
             z_nb, rows_nb = timed("numba", numba_call, fn, c, make)
     steps = BATCH * BATCH_STEPS
     out = {"members": BATCH, "steps": BATCH_STEPS, "control_dt": BATCH_DT, "state_steps": steps, "times": times,
-           "cpu_times": cpu}
+           "cpu_times": cpu, "compiled_law": bool(new), "compile_s": sum(new.values()) if new else None,
+           "compile_from": ("cache" if cached else "cold") if new else None,
+           "paths_equal": bool(np.array_equal(rows_np, rows_py)
+                               and all(np.asarray(a).tobytes() == np.asarray(b).tobytes() for a, b in zip(z_np, z_py)))}
     for k, v in times.items():
         if v:
             out[f"{k}_s"] = min(v)
@@ -330,6 +343,9 @@ def batch_rows(reps):
         out["metrics_over_numba"] = out["numba_s"] / out["metrics_s"]
         out["numpy_over_numba_cpu"] = min(cpu["numba"]) / min(cpu["numpy"])
         out["metrics_over_numba_cpu"] = min(cpu["numba"]) / min(cpu["metrics"])
+        for k in ("numpy", "metrics"):
+            out[f"{k}_python_over_numba"] = out["numba_s"] / out[f"{k}_python_s"]
+            out[f"{k}_python_over_numba_cpu"] = min(cpu["numba"]) / min(cpu[f"{k}_python"])
     return out
 
 
@@ -388,6 +404,20 @@ def render(record) -> str:
                       f"{b['numpy_over_numba']:.3f} | {b['numpy_over_numba_cpu']:.3f} | {b['metrics_over_numba']:.3f} | "
                       f"{b['metrics_over_numba_cpu']:.3f} | {_yes(b['metrics_over_numba'] >= BATCH_TARGET)}, "
                       f"{_yes(b['metrics_over_numba_cpu'] >= BATCH_TARGET)} | {b['max_abs_dz_final']:.3g} |")
+    py = [(r, r["batched_ideal"]) for r in runs if "numpy_python_over_numba" in r.get("batched_ideal", {})]
+    if py:  # (results before the compiled batch law have the ARRAY law only)
+        md += ["", "The table above: the law compiled (`ftctrl.compiled.batch`, `FTCTRL_COMPILED=1`); below, the same "
+               "loops with the ARRAY law (`controller.step_batch`, `FTCTRL_COMPILED=0`). compile: the first, untimed "
+               "run's compile (cold) or load from ftctrl's cache.", "",
+               "| label | compiled | compile [s] | numpy [s] | with metrics [s] | numpy / numba wall | cpu "
+               "| with metrics / numba wall | cpu | same rows and states |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for r, b in py:
+            cs = ("-" if b["compile_s"] is None else f"{b['compile_s']:.2f}") + (
+                f" ({b['compile_from']})" if b.get("compile_from") else "")
+            md.append(f"| {r['label']} | {_yes(b['compiled_law'])} | {cs} | {b['numpy_python_s']:.3f} | "
+                      f"{b['metrics_python_s']:.3f} | {b['numpy_python_over_numba']:.3f} | "
+                      f"{b['numpy_python_over_numba_cpu']:.3f} | {b['metrics_python_over_numba']:.3f} | "
+                      f"{b['metrics_python_over_numba_cpu']:.3f} | {_yes(b['paths_equal'])} |")
     md += ["", "Runs: " + "; ".join(f"{r['label']}: `{r['command']}` at {r['run_at']}, {r['wall_s']:.0f} s, "
                                     f"{r['cpus']} CPUs, ftctrl {r['versions']['ftctrl']}" for r in runs) + "."]
     return "\n".join(md)
@@ -453,7 +483,7 @@ def main() -> int:
     b = res.get("batched_ideal")
     if b:
         print(f"batched ideal, {b['members']} members x {b['steps']} steps:")
-        for k in ("numpy", "metrics", "numba"):
+        for k in ("numpy", "metrics", "numpy_python", "metrics_python", "numba"):
             if f"{k}_s" in b:
                 print(f"  {k:<8} {b[k + '_s']:.3f} s  {b[k + '_state_steps_per_s'] / 1e6:.2f} M state-steps/s")
         if "numpy_over_numba" in b:
@@ -462,6 +492,11 @@ def main() -> int:
                   f"{b['rows_equal']}, failed {b['members_failed']}")
             print(f"  in CPU time: numpy loop / numba {b['numpy_over_numba_cpu']:.3f}; with metrics / numba "
                   f"{b['metrics_over_numba_cpu']:.3f}")
+            cs = "-" if b["compile_s"] is None else f"{b['compile_s']:.2f} s ({b['compile_from']})"
+            print(f"  compiled law: {b['compiled_law']}, compile {cs}; the ARRAY law (FTCTRL_COMPILED=0): numpy loop / "
+                  f"numba {b['numpy_python_over_numba']:.3f} (cpu {b['numpy_python_over_numba_cpu']:.3f}), with metrics / "
+                  f"numba {b['metrics_python_over_numba']:.3f} (cpu {b['metrics_python_over_numba_cpu']:.3f}); the same "
+                  f"rows and final states: {b['paths_equal']}")
     old = json.loads(args.results.read_text()) if args.results.exists() else {"runs": []}
     old["runs"] = [r for r in old["runs"] if r["label"] != args.label] + [res]
     args.results.write_text(json.dumps(old, indent=1) + "\n")
