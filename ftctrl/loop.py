@@ -313,7 +313,7 @@ def _batch_loop(controller: Controller, plant, n_steps: int, block_rows: int, fl
     tick = progress.ticker()  # an active progress display: told each block's simulated time
     none_left = B == 0
     as_array, floats = _Constants(B), getattr(plant, "float_inputs", False)
-    law = batch_law(controller, B, n_steps)  # controller.step_batch, or its compiled member loop (ftctrl.compiled)
+    law = batch_law(controller, B, n_steps, floats)  # controller.step_batch, or its compiled member loop (ftctrl.compiled)
     with np.errstate(all="ignore"):
         for k in range(n_steps):
             t = k * dt

@@ -53,7 +53,18 @@ def law_batch(t, z0, z1, z2, {mem_in}dt):
         u0[i] = a
         u1[i] = b
 {store}
-    return u0, u1, ({mem_out}), ({sig_out})
+    return u0, u1, ({mem_out}), ({sig_out}), same(u0), same(u1)
+
+
+@njit(cache=True)
+def same(u):  # every member's input the same float, bit for bit (no NaN)
+    if u.shape[0] == 0 or u[0] != u[0]:
+        return False
+    f, s = u[0], math.copysign(1.0, u[0])
+    for i in range(1, u.shape[0]):
+        if u[i] != f or math.copysign(1.0, u[i]) != s:
+            return False
+    return True
 """
 
 
@@ -83,8 +94,8 @@ class CompiledLaw:
     """``step_batch(t, z, memory, dt)`` through the compiled member loop, the ARRAY law's where
     the scalar law raises (module docstring)."""
 
-    def __init__(self, controller, batch: int, fn, key: str):
-        self.controller, self.batch, self.fn, self.key = controller, batch, fn, key
+    def __init__(self, controller, batch: int, fn, key: str, floats: bool = False):
+        self.controller, self.batch, self.fn, self.key, self.floats = controller, batch, fn, key, floats
         self.raises = 0
         self._first = True  # (the first call: timed as the compile; the memory as the loop made it)
         self._given = False  # the last step was the ARRAY law's: its memory may hold floats
@@ -97,11 +108,14 @@ class CompiledLaw:
                     z = tuple(self._array(v) for v in z)
                 if self._first:
                     self._first = False
-                    out = fast.timed_first_call(self.key, self.fn, t, *z, *memory, dt)
+                    u0, u1, mem, sig, same0, same1 = fast.timed_first_call(self.key, self.fn, t, *z, *memory, dt)
                 else:
-                    out = self.fn(t, *z, *memory, dt)
+                    u0, u1, mem, sig, same0, same1 = self.fn(t, *z, *memory, dt)
                 self._given = False
-                return out
+                if self.floats:  # a plant that takes a float for an input the same for every member (the same bits)
+                    u0 = float(u0[0]) if same0 else u0
+                    u1 = float(u1[0]) if same1 else u1
+                return u0, u1, mem, sig
             except Exception as err:  # the scalar law raised in a member: the ARRAY law's inf or NaN instead
                 # (numba's own errors, e.g. a law or a state that does not type: not again)
                 self.raises = MAX_RAISES if type(err).__module__.startswith("numba") else self.raises + 1
@@ -116,9 +130,11 @@ class CompiledLaw:
         return np.broadcast_to(np.asarray(v, dtype=float), (self.batch,))
 
 
-def batch_law(controller, batch: int, n_steps: int):
+def batch_law(controller, batch: int, n_steps: int, floats: bool = False):
     """What the batch loop calls each step: the compiled member loop of ``controller``'s law
-    where it is wanted and translates, else ``controller.step_batch``."""
+    where it is wanted and translates, else ``controller.step_batch``. ``floats``: the plant takes
+    a float for an input that is the same for every member (``float_inputs``: fewer array
+    operations, the same arithmetic), as the ARRAY law hands it a constant (e.g. A0 before T1)."""
     from ..controllers.base import Controller
 
     plain = controller.step_batch
@@ -142,4 +158,4 @@ def batch_law(controller, batch: int, n_steps: int):
     except Exception as err:  # a generated module that does not import
         fast.skipped(f"batch law not loaded: {type(err).__name__}: {err}")
         return plain
-    return CompiledLaw(controller, batch, mod.law_batch, fast.source_key(src)[:16])
+    return CompiledLaw(controller, batch, mod.law_batch, fast.source_key(src)[:16], floats)
