@@ -23,6 +23,10 @@ Two comparisons (issue 22, section 3), every pair of sides interleaved rep by re
    definition in the package) over the same steps with the same sampled disturbance. The numba
    loop's final states are compared with the numpy path's (``max |dz|``, after 6 s and after 3 s, before the
    switch: after T1 the sign() terms chatter and amplify rounding differences). Compile time excluded.
+   ``numpy`` and ``metrics`` run with the law compiled (``ftctrl.compiled.batch``, ``FTCTRL_COMPILED=1``),
+   ``numpy_python`` and ``metrics_python`` with the ARRAY law (``controller.step_batch``, ``=0``),
+   interleaved; the first, untimed run compiles the law (or loads it from ftctrl's cache: ``compile_s``),
+   and ``paths_equal`` says both gave the same final states and rows.
 
 The run is measured on both per-step paths, interleaved: the compiled one (``ftctrl.compiled``,
 the default where numba is installed; ``ratio``) and the Python one (``FTCTRL_COMPILED=0``;

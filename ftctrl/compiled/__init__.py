@@ -5,7 +5,8 @@ A plant may offer it (``plant.compiled_runner(controller, n_steps)``, asked by
 their one Python definition (:mod:`.translate`, against the compiled backend :mod:`.ops`) into a
 generated module, with the plant's loop around them, and compiled by numba. The rows, metrics and
 failures are bit for bit the Python path's (tests/test_compiled.py); anything the compiled code
-does not cover runs in Python as before.
+does not cover runs in Python as before. The batched loop's law (:func:`ftctrl.loop._batch_loop`):
+:mod:`.batch`, the scalar law compiled in a loop over the members (the plant and metrics as before).
 
 When: ``FTCTRL_COMPILED=0`` never, ``=1`` whenever covered (tests, benchmarks), unset (auto): when
 numba is importable, the configuration is covered and the run is long enough to pay for numba

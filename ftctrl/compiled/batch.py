@@ -24,10 +24,11 @@ import numpy as np
 from .. import compiled as fast
 from .translate import Translator, Untranslatable
 
-# auto, a fresh process: numba's import and the cached module's load (about 0.9 s, ftctrl.compiled) against about
-# 80 ns a member-step saved (ANFTSMC, 1,000 members: the ARRAY law 0.5 s of 6e6 member-steps, the compiled one
-# 0.05 s); measured to break even near 1e7 member-steps with a cached module (a first compile costs 2-3 s more, once)
-MIN_MEMBER_STEPS = 10_000_000
+# auto, a fresh process: numba's import, the ops' and the cached module's load and the first call cost 0.75 s
+# (0.4-0.5 s of it where numba is imported already; a first compile 1.5 s more, once) against 15-45 ns a member-step
+# saved (1,000 members, the bundled laws at their default presets: anftsmc 24, nftsmc 44, posq 27, aicardi1995 19,
+# astolfi1996 14, defoort2016 0, aicardi1995_robust 128): measured to break even near 3e7 member-steps
+MIN_MEMBER_STEPS = 30_000_000
 MAX_RAISES = 8  # steps the ARRAY law redoes before it takes the rest of the run
 _lock = threading.Lock()  # (groups of a batch run in threads: one load of a module)
 
