@@ -126,11 +126,18 @@ class _Singular(Controller):
 
 
 class _SingularOnce(_Singular):
-    """u0 = -z0 min(|t - 0.1|^-0.5, 1): raises at t = 0.1 s only (the ARRAY law's min(inf, 1) = 1)."""
+    """u0 = -z0 min(|t - 0.1|^-0.5, 1): raises at t = 0.1 s only (the ARRAY law's min(inf, 1) = 1); its
+    memory integrates z0 until 0.05 s, then is the constant k (a float from the ARRAY law)."""
+
+    memory_names = ("m",)
+
+    def initial_memory(self):
+        return (0.0,)
 
     def law(self, t, z0, z1, z2, memory, dt, ops):
         g = self.gains
-        return -z0 * ops.minimum(ops.power(abs(z1 * 0.0 + (t - g.t_sing)), -0.5), g.k), -z2, memory, ()
+        m = memory[0] + dt * z0 if t < 0.5 * g.t_sing else g.k
+        return -z0 * ops.minimum(ops.power(abs(z1 * 0.0 + (t - g.t_sing)), -0.5), g.k), -z2, (m,), ()
 
 
 @pytest.mark.parametrize("cls", [_Singular, _SingularOnce])
@@ -148,7 +155,7 @@ def test_a_law_raising_in_a_member_gives_the_array_laws_run(cls):
             rows = []
             plant = IdealPlantBatch("chained", init, PRESETS["case1"], 1e-3, 300)
             z, mem, fails, rows_of = loop._batch_loop(cls(), plant, 300, 100, lambda k0, r, a, rows=rows: rows.append(r.copy()))
-        out[mode] = (np.concatenate(rows).tobytes(), [v.tobytes() for v in z], rows_of.tolist(),
+        out[mode] = (np.concatenate(rows).tobytes(), [np.broadcast_to(v, (3,)).tobytes() for v in (*z, *mem)], rows_of.tolist(),
                      str([None if f is None else (f.reason, f.t, f.state) for f in fails]), p.laws[0])  # (NaN states: text)
     fast, slow = out["1"], out["0"]
     assert fast[:4] == slow[:4] and isinstance(fast[4], cbatch.CompiledLaw)

@@ -128,7 +128,7 @@ class CompiledLaw:
         """``v`` as a float64 array of the batch (the ARRAY law may hand back a float or another dtype)."""
         if type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1:
             return v
-        return np.broadcast_to(np.asarray(v, dtype=float), (self.batch,))
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (self.batch,)))  # (the usual type)
 
 
 def batch_law(controller, batch: int, n_steps: int, floats: bool = False):
