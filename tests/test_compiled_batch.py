@@ -27,12 +27,15 @@ CASES = {
     # a unicycle law on the unicycle plant (7), undisturbed; its pushed member fails where its own D0 makes (8) singular
     "aicardi1995": ("aicardi1995", "robot", ["duration=0.5", "ideal.model=unicycle", "disturbance.preset=none",
                                              "initial.theta=1.55"]),
+    # the MuJoCo batch (ftctrl bench's), the physics preset
+    "mujoco": ("anftsmc", "physics", ["plant=mujoco", "duration=0.35"]),
 }
 
 
 def _scenario(name, preset, extra, *more):
     sets = ["plant=ideal", "control_dt=1.0e-3", f"controller.name={name}", f"controller.preset={preset}", *extra, *more]
-    return scenario.load(ROOT / "scenarios" / "paper_case1_anftsmc.yaml", sets)
+    base = "physics_case1_anftsmc.yaml" if "plant=mujoco" in extra else "paper_case1_anftsmc.yaml"
+    return scenario.load(ROOT / "scenarios" / base, sets)
 
 
 class _Path:
@@ -65,8 +68,10 @@ class _Path:
 def _episodes(me, pushed):
     """The streamed metrics of [me, me, pushed, me] and the full log of the same batch."""
     members = [me, me, pushed, me]
-    res = runner.run_batch_metrics(me, "ideal", ICS, members=members, nthread=1)
-    (plant,) = runner.make_batch(me, "ideal", ICS, members=members, nthread=1)
+    name = runner.plants_of(me)[0]
+    opts = {"split": False, "full_log": True} if name == "mujoco" else {}
+    res = runner.run_batch_metrics(me, name, ICS, members=members, nthread=1)
+    (plant,) = runner.make_batch(me, name, ICS, members=members, nthread=1, **opts)
     trs = loop.simulate_batch(me.controller.build(), plant, me.n_steps)
     return res, trs
 
