@@ -89,3 +89,18 @@ def test_the_results_files_ratios_are_its_times(record):
         assert b["numpy_over_numba"] == pytest.approx(min(b["times"]["numba"]) / min(b["times"]["numpy"]))
         assert b["metrics_over_numba_cpu"] == pytest.approx(min(b["cpu_times"]["numba"]) / min(b["cpu_times"]["metrics"]))
         assert b["rows_equal"] and b["max_abs_dz_at_3s"] < 1e-9  # the numba loop is the same law
+
+
+def test_readme_quotes_the_results_files_after_ratios(record):
+    # the README's sentence on the compiled path quotes the "after" run: both paths, both ratios,
+    # and the batch's metrics / numba with the compiled and the ARRAY law
+    text = " ".join((ROOT / "README.md").read_text().split())
+    after = next(r for r in record["runs"] if r["label"] == "after")
+    rows = {e["physics_steps_per_control"]: e for e in after["end_to_end"] if e["scenario"] == "baseline_aicardi1995"}
+    assert all(rows[n]["compiled"] for n in (2, 1))
+    want = (f"run` {rows[2]['ratio']:.2f} at 2 physics steps per control step and {rows[1]['ratio']:.2f} at 1, "
+            f"against {rows[2]['ratio_python']:.2f} and {rows[1]['ratio_python']:.2f} on the Python path")
+    assert want in text, want
+    b = after["batched_ideal"]
+    want = f"metrics / numba {b['metrics_over_numba']:.2f} against {b['metrics_python_over_numba']:.2f} with the ARRAY law"
+    assert b["compiled_law"] and want in text, want
