@@ -310,7 +310,8 @@ REGISTRY: dict[str, Doc] = {
     "ftctrl run minimal --set controller.gains.K2=1.5 --set ideal.model=unicycle --out results/mine": Doc(
         "fast", 0, files=("results/mine/summary.json", "results/mine/ideal/timeseries.parquet")),
     "ftctrl report paper --out results/paper": Doc(
-        "not run", why="the full report takes 2.5 min on the benchmark machine and 8 min on a 2.5x slower 2-core one, "
+        "not run", why="the full report takes about 4 min on 2 cores as fast as the benchmark machine and 10 min "
+        "on 2 cores 2.4x slower, "
         "too long for CI; benchmarks/reproduction.py runs it and commits its record (docs/reproduction.json, .md), which "
         "tests/test_docs_report.py checks (a full report, its text rebuilt from the record, robot verdicts rerun); "
         "pytest runs the same code as ftctrl report paper --quick (tests/conftest.py, quick_report)"),
