@@ -9,45 +9,10 @@ import pytest
 
 optuna = pytest.importorskip("optuna")
 
+from tune_suite import SUITE  # noqa: E402
+
 from ftctrl import cli, controllers, plugins  # noqa: E402
 from ftctrl import tune as tune_mod  # noqa: E402
-
-SUITE = """\
-name: tiny
-version: "0.1"
-dev_seeds: [1, 2]
-test_episodes: 2
-control_dt: 5.0e-3
-tasks:
-  - name: near
-    why: "a unicycle law settles here"
-    base: minimal
-    plant: ideal
-    set: {ideal.model: unicycle, disturbance.preset: none}
-    horizon: 8.0
-    tolerance: 0.05
-    v_max: 1.0
-    start: {radius: [0.5, 1.0], heading: [-0.8, 0.8]}
-  - name: far
-    why: "further out, so the two tasks score differently"
-    base: minimal
-    plant: ideal
-    set: {ideal.model: unicycle, disturbance.preset: none}
-    horizon: 8.0
-    tolerance: 0.05
-    v_max: 1.0
-    start: {radius: [1.0, 1.5], heading: [-0.8, 0.8]}
-  - name: shove
-    why: "a stress task (not scored)"
-    stress: true
-    base: minimal
-    plant: ideal
-    set: {ideal.model: unicycle, disturbance.preset: none}
-    horizon: 8.0
-    tolerance: 0.05
-    v_max: 1.0
-    start: {radius: [0.5, 1.0], heading: [-0.8, 0.8]}
-"""
 
 
 def _study(out: Path):

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from tune_suite import SUITE
 
 from ftctrl import runner, scenario
 from ftctrl.loop import BatchStopped
@@ -62,22 +63,6 @@ def test_a_stop_event_ends_a_batch_loop_with_batch_stopped():
         simulate_batch_metrics(ctrl, plant, scn.n_steps, acc, stop=stop)
 
 
-SUITE = """\
-name: tinystop
-version: "0.1"
-dev_seeds: [1, 2]
-control_dt: 5.0e-3
-tasks:
-  - name: near
-    why: "a unicycle law settles here"
-    base: minimal
-    plant: ideal
-    set: {ideal.model: unicycle, disturbance.preset: none}
-    horizon: 8.0
-    tolerance: 0.05
-    v_max: 1.0
-    start: {radius: [0.5, 1.0], heading: [-0.8, 0.8]}
-"""
 
 
 def test_ctrl_c_in_ftctrl_tune_prints_one_line_exits_130_and_the_study_resumes(tmp_path):
