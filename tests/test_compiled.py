@@ -204,3 +204,35 @@ def test_what_could_differ_from_python_is_not_translated(fn, static):
 
     with pytest.raises(Untranslatable):
         Translator(NAMES).function(fn, static)
+
+
+def test_a_link_in_the_cache_is_never_written_through_and_the_run_stays_in_python(tmp_path, monkeypatch):
+    # a link planted at the generated module's name, and one at the temporary file's name: the victims'
+    # bytes are unchanged, and the run (on the Python path) gives the Python path's trajectory
+    from ftctrl.plants.mujoco import compiled as mj_compiled
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    name, sets = CASES["aicardi_1to1"]
+    scn = scenario.load(bundled_scenarios()[name], ["plant=mujoco", *sets])
+    controller = scn.controller.build()
+    src = mj_compiled.source(runner.build_plant(scn, "mujoco"), controller)
+    key = compiled.source_key(src)
+    d = compiled.cache_dir()
+    d.mkdir(parents=True)
+    victim, victim2 = tmp_path / "victim.py", tmp_path / "victim2.txt"
+    victim.write_bytes(b"user's module\n")
+    victim2.write_bytes(b"user's bytes\n")
+    (d / f"m{key}.py").symlink_to(victim)
+    (d / f".m{key}.{os.getpid()}.tmp").symlink_to(victim2)
+    compiled._loaded.pop(key, None)
+    with pytest.raises(OSError):
+        compiled.load(src)
+    (d / f"m{key}.py").unlink()
+    with pytest.raises(OSError):  # the temporary name is a link: O_EXCL | O_NOFOLLOW refuses it
+        compiled.load(src)
+    assert victim.read_bytes() == b"user's module\n" and victim2.read_bytes() == b"user's bytes\n"
+    (d / f"m{key}.py").symlink_to(victim)
+    run, _ = _run(name, sets, "1")
+    py, _ = _run(name, sets, "0")
+    _same(run.trajectory, py.trajectory)
+    assert victim.read_bytes() == b"user's module\n" and victim2.read_bytes() == b"user's bytes\n"

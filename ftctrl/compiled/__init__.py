@@ -97,9 +97,14 @@ def load(source: str):
     d = cache_dir()
     d.mkdir(parents=True, exist_ok=True)
     path = d / f"m{key}.py"
+    if path.is_symlink() or (path.exists() and not path.is_file()):
+        raise OSError(f"{path} is not a file ftctrl wrote")  # the run stays in Python; the link is left alone
     if not path.exists() or path.read_text() != source:
         tmp = d / f".m{key}.{os.getpid()}.tmp"
-        tmp.write_text(source)
+        # a new file only (never through a link or over a file already there), then renamed into place
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+        with os.fdopen(fd, "w") as f:
+            f.write(source)
         os.replace(tmp, path)  # (atomic: concurrent runs see a whole file)
     name = f"ftctrl_compiled_m{key[:24]}"
     spec = importlib.util.spec_from_file_location(name, path)
